@@ -2,6 +2,7 @@
 
 #include "common.hpp"
 #include "snowtire/fem/fe_body.hpp"
+#include "snowtire/fem/fe_contact.hpp"
 #include "snowtire/fem/fe_material.hpp"
 
 namespace snowtire::bind {
@@ -75,11 +76,17 @@ void bind_fem(py::module_& m) {
     return to_np(fibre_frame(Vec3(v[0], v[1], v[2])));
   }, py::arg("a"), "Orthonormal frame (columns a, b, c) from a fibre direction.");
 
+  py::enum_<HourglassForm>(m, "HourglassForm")
+      .value("flanagan_belytschko", HourglassForm::FlanaganBelytschko)
+      .value("assumed_strain", HourglassForm::AssumedStrain);
   py::class_<FEParams>(m, "FEParams")
       .def(py::init<>())
       .def_readwrite("hourglass_coefficient", &FEParams::hourglass_coefficient)
+      .def_readwrite("hourglass_form", &FEParams::hourglass_form)
       .def_readwrite("dt_safety", &FEParams::dt_safety)
-      .def_readwrite("gravity", &FEParams::gravity);
+      .def_readwrite("gravity", &FEParams::gravity)
+      .def_readwrite("mass_damping", &FEParams::mass_damping)
+      .def_readwrite("mass_scaling_dt", &FEParams::mass_scaling_dt);
 
   py::class_<FEBody, solver::Body, std::shared_ptr<FEBody>>(m, "FEBody")
       .def(py::init([](darr nodes, larr hexes, iarr material, darr fibre,
@@ -101,7 +108,7 @@ void bind_fem(py::module_& m) {
       FE_VIEW(f_ext, n_nodes, 3) FE_VIEW(mass, n_nodes, 0) FE_VIEW(x0, n_nodes, 3)
       FE_VIEW(stress, n_elements, 6) FE_VIEW(volume0, n_elements, 0)
       FE_VIEW(jacobian, n_elements, 0) FE_VIEW(dt_element0, n_elements, 0)
-      FE_VIEW(element_energy, n_elements, 0)
+      FE_VIEW(element_energy, n_elements, 0) FE_VIEW(mass_scale, n_elements, 0)
 #undef FE_VIEW
       .def_readwrite("params", &FEBody::params)
       .def("internal_energy", &FEBody::internal_energy)
@@ -110,9 +117,59 @@ void bind_fem(py::module_& m) {
       .def("external_work", &FEBody::external_work)
       .def("evaluate", &FEBody::evaluate)
       .def("set_prescribed",
-           [](FEBody& b, larr nodes, darr vel) { b.set_prescribed(vec<int64_t>(nodes), vec<double>(vel)); },
-           py::arg("nodes"), py::arg("velocity"))
+           [](FEBody& b, larr nodes, darr vel, std::array<bool, 3> dofs) {
+             b.set_prescribed(vec<int64_t>(nodes), vec<double>(vel), dofs);
+           },
+           py::arg("nodes"), py::arg("velocity"), py::arg("dofs") = std::array<bool, 3>{true, true, true})
+      .def("damping_energy", &FEBody::damping_energy)
+      .def_property_readonly("physical_mass", &FEBody::physical_mass)
+      .def_property_readonly("added_mass", &FEBody::added_mass)
+      .def("set_pressure_faces", [](FEBody& b, larr faces) { b.set_pressure_faces(vec<int64_t>(faces)); },
+           py::arg("faces"))
+      .def("set_pressure", &FEBody::set_pressure, py::arg("pressure"), py::arg("t_start"), py::arg("t_ramp"))
+      .def("pressure_at", &FEBody::pressure_at, py::arg("t"))
+      .def_property_readonly("pressure", &FEBody::pressure)
+      .def_property_readonly("n_pressure_faces", &FEBody::n_pressure_faces)
+      .def("set_rigid",
+           [](FEBody& b, larr nodes, double m, std::array<double, 3> I, std::array<double, 3> c) {
+             b.set_rigid(vec<int64_t>(nodes), m, I, c);
+           },
+           py::arg("nodes"), py::arg("extra_mass"), py::arg("extra_inertia"), py::arg("center"))
+      .def_property_readonly("rigid_nodes", [](const FEBody& b) {
+        return py::array_t<int64_t>(b.rigid_nodes().size(), b.rigid_nodes().data());
+      })
+      .def_property_readonly("rigid_mass", &FEBody::rigid_mass)
+      .def_readwrite("rigid_prescribed", &FEBody::rigid_prescribed)
+      .def_readwrite("rigid_velocity", &FEBody::rigid_velocity)
+      .def_readwrite("rigid_load", &FEBody::rigid_load)
+      .def_readonly("rigid_reaction", &FEBody::rigid_reaction)
+      .def_readonly("rigid_tire_force", &FEBody::rigid_tire_force)
+      .def_readonly("rigid_center", &FEBody::rigid_center)
+      .def_property_readonly("rigid_rotation", [](const FEBody& b) { return to_np(b.rigid_rotation); })
       .def("clear_prescribed", &FEBody::clear_prescribed);
+
+  py::class_<FEPlaneContact, solver::Interaction, std::shared_ptr<FEPlaneContact>>(m, "FEPlaneContact")
+      .def(py::init([](std::shared_ptr<FEBody> b, larr nodes, std::array<double, 3> point,
+                       std::array<double, 3> normal, solver::ContactLaw law) {
+             return std::make_shared<FEPlaneContact>(std::move(b), vec<int64_t>(nodes), point, normal, law);
+           }),
+           py::arg("body"), py::arg("nodes"), py::arg("point"), py::arg("normal"), py::arg("law"))
+      .def_readwrite("velocity", &FEPlaneContact::velocity)
+      .def_readwrite("law", &FEPlaneContact::law)
+      .def_readonly("displacement", &FEPlaneContact::displacement)
+      .def_readonly("force", &FEPlaneContact::force)
+      .def_readonly("n_contacts", &FEPlaneContact::n_contacts)
+      .def_property_readonly("point", &FEPlaneContact::point)
+      .def_property_readonly("normal", &FEPlaneContact::normal)
+      .def_property_readonly("nodes", [](const FEPlaneContact& c) {
+        return py::array_t<int64_t>(c.nodes().size(), c.nodes().data());
+      })
+      .def_property_readonly("normal_force", [](const FEPlaneContact& c) {
+        return py::array_t<double>(c.normal_force.size(), c.normal_force.data());
+      })
+      .def_property_readonly("penetration", [](const FEPlaneContact& c) {
+        return py::array_t<double>(c.penetration.size(), c.penetration.data());
+      });
 }
 
 }  // namespace snowtire::bind

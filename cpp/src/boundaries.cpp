@@ -13,32 +13,8 @@ void RigidWall::respond(std::size_t i, const double n[3], double g, const double
                         double dt, double dt_kick, double f[3]) {
   ParticleStore& p = body_->particles();
   const double m = p.mass[i];
-  const double k = c_.stiffness_scale * m / (dt * dt);
-  const double vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];  // > 0: separating
-  double fn = k * g - 2.0 * c_.damping_ratio * std::sqrt(k * m) * vn;
-  if (fn < 0.0) fn = 0.0;
-  const double vt[3] = {vrel[0] - vn * n[0], vrel[1] - vn * n[1], vrel[2] - vn * n[2]};
-  double ftv[3] = {0.0, 0.0, 0.0};
-  if (c_.mu_static > 0.0 || c_.mu_kinetic > 0.0) {
-    double* u = &p.aux[slot_][3 * i];
-    // keep the spring in the current tangent plane, then add this step's slip
-    const double un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
-    for (int d = 0; d < 3; ++d) u[d] += vt[d] * dt_kick - un * n[d];
-    const double ct = 2.0 * c_.damping_ratio * std::sqrt(k * m);
-    double ftm2 = 0.0;
-    for (int d = 0; d < 3; ++d) { ftv[d] = -k * u[d] - ct * vt[d]; ftm2 += ftv[d] * ftv[d]; }
-    const double vtm = std::sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
-    const double mu = c_.mu_kinetic + (c_.mu_static - c_.mu_kinetic) * std::exp(-c_.decay * vtm);
-    const double flim = mu * fn, ftm = std::sqrt(ftm2);
-    if (ftm > flim) {                // sliding: Coulomb limit, spring follows
-      const double s = ftm > 0.0 ? flim / ftm : 0.0;
-      for (int d = 0; d < 3; ++d) { ftv[d] *= s; u[d] = -ftv[d] / k; }
-    }
-  }
-  for (int d = 0; d < 3; ++d) {
-    f[d] = fn * n[d] + ftv[d];
-    p.a[3 * i + d] += f[d] / m;
-  }
+  solver::penalty_response(c_, m, dt, dt_kick, n, g, vrel, &p.aux[slot_][3 * i], f);
+  for (int d = 0; d < 3; ++d) p.a[3 * i + d] += f[d] / m;
 }
 
 void RigidWall::release(std::size_t i) {

@@ -48,10 +48,18 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
   element_energy.assign(ne_, 0.0);
   g_.assign(24 * ne_, 0.0);
   gamma_.assign(32 * ne_, 0.0);
-  khg_.assign(ne_, 0.0);
+  const bool as_form = params.hourglass_form == HourglassForm::AssumedStrain;
+  khg_.assign(as_form ? 12 * ne_ : ne_, 0.0);
+  A_.assign(as_form ? 9 * ne_ : 0, 0.0);
   Q_.assign(9 * ne_, 0.0);
   fe_.assign(24 * ne_, 0.0);
-  fixed_.assign(n_, 0);
+  fixed_.assign(3 * n_, 0);
+  f_int_.assign(3 * n_, 0.0);
+  f_load_.assign(3 * n_, 0.0);
+  is_rigid_.assign(n_, 0);
+  mass_scale.assign(ne_, 1.0);
+  if (!(params.mass_scaling_dt >= 0.0)) throw std::invalid_argument("mass_scaling_dt must be >= 0");
+  if (!(params.mass_damping >= 0.0)) throw std::invalid_argument("mass_damping must be >= 0");
   vfix_.assign(3 * n_, 0.0);
   const double gp = 1.0 / std::sqrt(3.0);
   for (std::size_t e = 0; e < ne_; ++e) {
@@ -114,8 +122,50 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
     const auto& mt = mats_[mat_[e]];
     const double rho = mt->density();
     const double sumg2 = G.squaredNorm();
-    khg_[e] = params.hourglass_coefficient * mt->hourglass_modulus() * V * sumg2 / 8.0;
     const Mat3 Q = fibre_frame(Vec3(fibre[3 * e], fibre[3 * e + 1], fibre[3 * e + 2]));
+    double khg_max = 0.0;
+    if (as_form) {
+      // reference tangents at the centre: half-lengths a_j and the frame A
+      Mat3 T = Mat3::Zero();
+      for (int a = 0; a < 8; ++a)
+        for (int j = 0; j < 3; ++j) T.col(j) += 0.125 * kXi[a][j] * X.row(a).transpose();
+      const double len[3] = {T.col(0).norm(), T.col(1).norm(), T.col(2).norm()};
+      Mat3 A;  // Gram-Schmidt from the longest tangent
+      int ord[3] = {0, 1, 2};
+      std::sort(ord, ord + 3, [&](int p, int q) { return len[p] > len[q]; });
+      A.col(ord[0]) = T.col(ord[0]).normalized();
+      Vec3 t1 = T.col(ord[1]) - T.col(ord[1]).dot(A.col(ord[0])) * A.col(ord[0]);
+      A.col(ord[1]) = t1.normalized();
+      Vec3 t2 = A.col(ord[0]).cross(A.col(ord[1]));
+      if (t2.dot(T.col(ord[2])) < 0.0) t2 = -t2;
+      A.col(ord[2]) = t2;
+      for (int r = 0; r < 3; ++r)
+        for (int cc = 0; cc < 3; ++cc) A_[9 * e + 3 * r + cc] = A(r, cc);
+      const Mat6 Cg = mt->small_strain_stiffness(Q);
+      const Mat6 Sg = Cg.inverse();
+      double Ej[3];
+      for (int j = 0; j < 3; ++j) {
+        const Vec3 d = A.col(j);
+        Eigen::Matrix<double, 6, 1> nv;
+        nv << d(0) * d(0), d(1) * d(1), d(2) * d(2), d(0) * d(1), d(1) * d(2), d(2) * d(0);
+        Ej[j] = 1.0 / nv.dot(Sg * nv);
+      }
+      const double G = mt->hourglass_modulus(), kap = params.hourglass_coefficient;
+      const int pairs[3][2] = {{0, 1}, {1, 2}, {2, 0}};  // modes xi eta, eta zeta, zeta xi
+      for (int al = 0; al < 3; ++al) {
+        const int j = pairs[al][0], k = pairs[al][1], m3 = 3 - j - k;
+        double* kk = &khg_[12 * e + 3 * al];
+        kk[j] = kap * Ej[j] * V / (192.0 * len[j] * len[j]);
+        kk[k] = kap * Ej[k] * V / (192.0 * len[k] * len[k]);
+        const double amax = std::max(len[j], len[k]);
+        kk[m3] = kap * G * V / (192.0 * amax * amax);
+      }
+      for (int i = 0; i < 3; ++i) khg_[12 * e + 9 + i] = kap * Ej[i] * V / (576.0 * len[i] * len[i]);
+      for (int q = 0; q < 12; ++q) khg_max = std::max(khg_max, khg_[12 * e + q]);
+    } else {
+      khg_[e] = params.hourglass_coefficient * mt->hourglass_modulus() * V * sumg2 / 8.0;
+      khg_max = khg_[e];
+    }
     if (mt->needs_fibre() && !(Vec3(fibre[3 * e], fibre[3 * e + 1], fibre[3 * e + 2]).norm() > 0.0)) {
       std::ostringstream os;
       os << "element " << e << " uses an orthotropic material but has a zero fibre direction";
@@ -123,7 +173,6 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
     }
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) Q_[9 * e + 3 * r + c] = Q(r, c);
-    for (int a = 0; a < 8; ++a) mass[h[a]] += rho * V / 8.0;
     // element eigenvalue bound (see header)
     const Mat6 C = mt->small_strain_stiffness(Q);
     Eigen::SelfAdjointEigenSolver<Mat3> es(G.transpose() * G);
@@ -139,8 +188,18 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
             M(3 * a + i, 3 * bb + k) = s;
           }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> e9(M, Eigen::EigenvaluesOnly);
-    const double w2 = 8.0 * e9.eigenvalues().maxCoeff() / rho + khg_[e] * gmax2 / (rho * V / 8.0);
+    const double w2 = 8.0 * e9.eigenvalues().maxCoeff() / rho + khg_max * gmax2 / (rho * V / 8.0);
     dt_element0[e] = 2.0 / std::sqrt(w2);
+    // DT2MS < 0: raise the density of elements below the target step
+    const double dt_e = dt_element0[e] * params.dt_safety;
+    if (params.mass_scaling_dt > 0.0 && dt_e < params.mass_scaling_dt) {
+      const double r = params.mass_scaling_dt / dt_e;
+      mass_scale[e] = r * r;
+      dt_element0[e] *= r;
+    }
+    mass_physical_ += rho * V;
+    mass_added_ += rho * V * (mass_scale[e] - 1.0);
+    for (int a = 0; a < 8; ++a) mass[h[a]] += rho * V * mass_scale[e] / 8.0;
     dt_now_[e] = dt_element0[e];
   }
   // node -> element incidence (race-free gather of element forces)
@@ -165,7 +224,8 @@ double FEBody::stable_dt() const {
   return dt * params.dt_safety;
 }
 
-void FEBody::set_prescribed(const std::vector<int64_t>& nodes, const std::vector<double>& vel) {
+void FEBody::set_prescribed(const std::vector<int64_t>& nodes, const std::vector<double>& vel,
+                            std::array<bool, 3> dofs) {
   if (vel.size() != 3 * nodes.size() && vel.size() != 3)
     throw std::invalid_argument("prescribed velocity must be 3 values or one triple per node");
   for (std::size_t k = 0; k < nodes.size(); ++k) {
@@ -175,8 +235,16 @@ void FEBody::set_prescribed(const std::vector<int64_t>& nodes, const std::vector
       os << "prescribed node " << i << " out of range (mesh has " << n_ << " nodes)";
       throw std::invalid_argument(os.str());
     }
-    fixed_[i] = 1;
-    for (int c = 0; c < 3; ++c) vfix_[3 * i + c] = vel.size() == 3 ? vel[c] : vel[3 * k + c];
+    if (is_rigid_[i]) {
+      std::ostringstream os;
+      os << "node " << i << " belongs to the rigid group; prescribe the group's motion instead";
+      throw std::invalid_argument(os.str());
+    }
+    for (int c = 0; c < 3; ++c)
+      if (dofs[c]) {
+        fixed_[3 * i + c] = 1;
+        vfix_[3 * i + c] = vel.size() == 3 ? vel[c] : vel[3 * k + c];
+      }
   }
 }
 
@@ -186,6 +254,7 @@ void FEBody::clear_prescribed() {
 }
 
 void FEBody::evaluate() {
+  const bool as_form = params.hourglass_form == HourglassForm::AssumedStrain;
   double eint = 0.0, ehg = 0.0;
   long long bad = -1;
   double badJ = 0.0;
@@ -226,8 +295,35 @@ void FEBody::evaluate() {
       const Vec3 fa = -V0 * (P * Vec3(G[3 * a], G[3 * a + 1], G[3 * a + 2]));
       fo[3 * a] = fa.x(); fo[3 * a + 1] = fa.y(); fo[3 * a + 2] = fa.z();
     }
+    if (as_form) {
+      // co-rotated assumed-strain form: R = polar(F) by Higham's iteration
+      Mat3 R = F;
+      for (int it = 0; it < 20; ++it) {
+        const Mat3 Rn = 0.5 * (R + R.inverse().transpose());
+        const double d = (Rn - R).cwiseAbs().maxCoeff();
+        R = Rn;
+        if (d < 1e-12) break;
+      }
+      Mat3 A;
+      for (int r = 0; r < 3; ++r)
+        for (int cc = 0; cc < 3; ++cc) A(r, cc) = A_[9 * e + 3 * r + cc];
+      const Mat3 RA = R * A;
+      const double* gm = &gamma_[32 * e];
+      const double* kk = &khg_[12 * e];
+      for (int al = 0; al < 4; ++al) {
+        Vec3 q = Vec3::Zero();
+        for (int a = 0; a < 8; ++a)
+          q += gm[8 * al + a] * Vec3(x[3 * h[a]], x[3 * h[a] + 1], x[3 * h[a] + 2]);
+        const Vec3 ql = RA.transpose() * q;
+        const Vec3 fl(kk[3 * al] * ql(0), kk[3 * al + 1] * ql(1), kk[3 * al + 2] * ql(2));
+        ehg += 0.5 * ql.dot(fl);
+        const Vec3 fw = RA * fl;
+        for (int a = 0; a < 8; ++a)
+          for (int c = 0; c < 3; ++c) fo[3 * a + c] -= gm[8 * al + a] * fw(c);
+      }
+    }
     // hourglass (total Lagrangian stiffness form)
-    const double k = khg_[e];
+    const double k = as_form ? 0.0 : khg_[e];
     if (k > 0.0) {
       const double* gm = &gamma_[32 * e];
       for (int al = 0; al < 4; ++al) {
@@ -252,17 +348,20 @@ void FEBody::evaluate() {
   }
   e_int_ = eint;
   e_hg_ = ehg;
+  apply_pressure();
   const auto& gr = params.gravity;
 #pragma omp parallel for schedule(static) if (ne_ >= kParallelMin)
   for (std::size_t i = 0; i < n_; ++i) {
-    double s[3] = {f_ext[3 * i] + mass[i] * gr[0], f_ext[3 * i + 1] + mass[i] * gr[1],
-                   f_ext[3 * i + 2] + mass[i] * gr[2]};
+    double s[3] = {0.0, 0.0, 0.0};
     for (int64_t k = node_elem_start_[i]; k < node_elem_start_[i + 1]; ++k) {
       const int64_t slot = node_elem_[k];  // element * 8 + local node
       const double* fo = &fe_[3 * slot];
       s[0] += fo[0]; s[1] += fo[1]; s[2] += fo[2];
     }
-    f[3 * i] = s[0]; f[3 * i + 1] = s[1]; f[3 * i + 2] = s[2];
+    for (int c = 0; c < 3; ++c) {
+      f_int_[3 * i + c] = s[c];
+      f[3 * i + c] = s[c] + f_ext[3 * i + c] + f_load_[3 * i + c] + mass[i] * gr[c];
+    }
   }
   evaluated_ = true;
 }
@@ -273,38 +372,206 @@ void FEBody::compute_forces(double t, double /*dt_prev*/) {
 }
 
 void FEBody::integrate(double dt_kick, double dt) {
-  const auto& gr = params.gravity;
-  double wext = 0.0, ekn = 0.0;
+  double wext = 0.0, ekn = 0.0, edmp = 0.0;
   // v^n = v^(n-1/2) + (dt_prev / 2) a^n: the velocity at the force time, so
   // that kinetic_energy_at_forces() and internal_energy() refer to one instant
   const double half_prev = dt_kick - 0.5 * dt;
-#pragma omp parallel for reduction(+ : wext, ekn) schedule(static) if (ne_ >= kParallelMin)
+  const double alpha = params.mass_damping;
+  // damping -alpha m v, implicit in v (unconditionally stable):
+  // v+ = (v- (1 - alpha dt/2) + dt a) / (1 + alpha dt/2)
+  const double dm = 1.0 - 0.5 * alpha * dt_kick, dp = 1.0 + 0.5 * alpha * dt_kick;
+#pragma omp parallel for reduction(+ : wext, ekn, edmp) schedule(static) if (ne_ >= kParallelMin)
   for (std::size_t i = 0; i < n_; ++i) {
-    if (fixed_[i]) {
-      for (int c = 0; c < 3; ++c) {
-        const double vn = 0.5 * (v[3 * i + c] + vfix_[3 * i + c]);
-        ekn += 0.5 * mass[i] * vn * vn;
-        v[3 * i + c] = vfix_[3 * i + c];
-      }
-    } else {
-      const double im = 1.0 / mass[i];
-      for (int c = 0; c < 3; ++c) {
-        const double vn = v[3 * i + c] + half_prev * f[3 * i + c] * im;
-        ekn += 0.5 * mass[i] * vn * vn;
-        v[3 * i + c] += dt_kick * f[3 * i + c] * im;
-      }
-    }
+    if (is_rigid_[i]) continue;
+    const double m = mass[i], im = 1.0 / m;
     for (int c = 0; c < 3; ++c) {
-      wext += (f_ext[3 * i + c] + mass[i] * gr[c]) * v[3 * i + c] * dt;
-      x[3 * i + c] += dt * v[3 * i + c];
+      const std::size_t k = 3 * i + c;
+      const double vold = v[k];
+      double vnew;
+      if (fixed_[k]) {
+        vnew = vfix_[k];
+        // the reaction's work: everything but the internal force
+        wext += (m * (vnew - vold) / dt_kick - f_int_[k]) * vnew * dt;
+        const double vn = 0.5 * (vold + vnew);
+        ekn += 0.5 * m * vn * vn;
+      } else {
+        vnew = (vold * dm + dt_kick * f[k] * im) / dp;
+        const double vmid = 0.5 * (vold + vnew);
+        edmp += alpha * m * vmid * vmid * dt_kick;
+        wext += (f[k] - f_int_[k]) * vnew * dt;
+        const double vn = vold + half_prev * (f[k] * im - alpha * vold);
+        ekn += 0.5 * m * vn * vn;
+      }
+      v[k] = vnew;
+      x[k] += dt * vnew;
     }
   }
+  if (!rigid_nodes_.empty()) integrate_rigid(dt_kick, dt, wext, ekn);
   w_ext_ += wext;
+  e_damp_ += edmp;
   e_kin_n_ = ekn;
+}
+
+void FEBody::integrate_rigid(double dt_kick, double dt, double& wext, double& ekn) {
+  // totals of the forces on the group nodes about the reference point
+  const Vec3 c(rigid_center[0], rigid_center[1], rigid_center[2]);
+  Vec3 F = Vec3::Zero(), M = Vec3::Zero(), Fo = Vec3::Zero(), Mo = Vec3::Zero();
+  Vec3 I(rigid_extra_inertia_[0], rigid_extra_inertia_[1], rigid_extra_inertia_[2]);
+  for (const int64_t i : rigid_nodes_) {
+    const Vec3 r(x[3 * i] - c.x(), x[3 * i + 1] - c.y(), x[3 * i + 2] - c.z());
+    const Vec3 fi(f[3 * i], f[3 * i + 1], f[3 * i + 2]);
+    const Vec3 fint(f_int_[3 * i], f_int_[3 * i + 1], f_int_[3 * i + 2]);
+    F += fi;
+    M += r.cross(fi);
+    Fo += fi - fint;
+    Mo += r.cross(fi - fint);
+    const double m = mass[i];
+    I += m * Vec3(r.y() * r.y() + r.z() * r.z(), r.z() * r.z() + r.x() * r.x(),
+                  r.x() * r.x() + r.y() * r.y());
+  }
+  const double alpha = params.mass_damping;
+  const double dm = 1.0 - 0.5 * alpha * dt_kick, dp = 1.0 + 0.5 * alpha * dt_kick;
+  double vold[6], vnew[6], inertia[6], load[6];
+  for (int d = 0; d < 3; ++d) {
+    inertia[d] = rigid_mass_;
+    inertia[3 + d] = I(d);
+    load[d] = F(d);
+    load[3 + d] = M(d);
+  }
+  double wreact = 0.0;
+  for (int d = 0; d < 6; ++d) {
+    vold[d] = rigid_velocity[d];
+    if (rigid_prescribed[d]) {
+      vnew[d] = rigid_velocity[d];
+      rigid_reaction[d] = inertia[d] * (vnew[d] - vold[d]) / dt_kick - load[d];
+    } else {
+      vnew[d] = (vold[d] * dm + dt_kick * (load[d] + rigid_load[d]) / inertia[d]) / dp;
+      rigid_reaction[d] = rigid_load[d];
+    }
+    rigid_tire_force[d] = load[d];
+    wreact += rigid_reaction[d] * vnew[d] * dt;
+    rigid_velocity[d] = vnew[d];
+    const double vn = 0.5 * (vold[d] + vnew[d]);
+    if (d < 3) ekn += 0.5 * rigid_extra_mass_ * vn * vn;
+    else ekn += 0.5 * rigid_extra_inertia_[d - 3] * vn * vn;
+  }
+  wext += wreact + (Fo.dot(Vec3(vnew[0], vnew[1], vnew[2])) + Mo.dot(Vec3(vnew[3], vnew[4], vnew[5]))) * dt;
+  // exact rigid update: c += V dt, R = exp(omega dt) R, x_i = c + R r0_i
+  const Vec3 w(vnew[3], vnew[4], vnew[5]);
+  const double th = w.norm() * dt;
+  if (th > 0.0) rigid_rotation = Eigen::AngleAxisd(th, w.normalized()).toRotationMatrix() * rigid_rotation;
+  for (int d = 0; d < 3; ++d) rigid_center[d] += vnew[d] * dt;
+  const Vec3 cn(rigid_center[0], rigid_center[1], rigid_center[2]);
+  for (std::size_t k = 0; k < rigid_nodes_.size(); ++k) {
+    const int64_t i = rigid_nodes_[k];
+    const Vec3 xn = cn + rigid_rotation * Vec3(rigid_r0_[3 * k], rigid_r0_[3 * k + 1], rigid_r0_[3 * k + 2]);
+    for (int d = 0; d < 3; ++d) {
+      const double vi = (xn(d) - x[3 * i + d]) / dt;
+      const double vh = 0.5 * (v[3 * i + d] + vi);
+      ekn += 0.5 * mass[i] * vh * vh;
+      v[3 * i + d] = vi;
+      x[3 * i + d] = xn(d);
+    }
+  }
+}
+
+void FEBody::set_rigid(const std::vector<int64_t>& nodes, double extra_mass,
+                       std::array<double, 3> extra_inertia, std::array<double, 3> center) {
+  if (!(extra_mass >= 0.0)) throw std::invalid_argument("rim mass must be >= 0");
+  for (double I : extra_inertia)
+    if (!(I >= 0.0)) throw std::invalid_argument("rim inertia must be >= 0");
+  std::fill(is_rigid_.begin(), is_rigid_.end(), 0);
+  rigid_nodes_.clear();
+  rigid_r0_.clear();
+  rigid_center = center;
+  rigid_rotation = Mat3::Identity();
+  rigid_mass_ = extra_mass;
+  for (const int64_t i : nodes) {
+    if (i < 0 || i >= static_cast<int64_t>(n_)) {
+      std::ostringstream os;
+      os << "rigid node " << i << " out of range (mesh has " << n_ << " nodes)";
+      throw std::invalid_argument(os.str());
+    }
+    if (is_rigid_[i]) continue;
+    for (int c = 0; c < 3; ++c)
+      if (fixed_[3 * i + c]) {
+        std::ostringstream os;
+        os << "node " << i << " has prescribed DOFs and cannot join the rigid group";
+        throw std::invalid_argument(os.str());
+      }
+    is_rigid_[i] = 1;
+    rigid_nodes_.push_back(i);
+    for (int c = 0; c < 3; ++c) rigid_r0_.push_back(x[3 * i + c] - center[c]);
+    rigid_mass_ += mass[i];
+  }
+  rigid_extra_mass_ = extra_mass;
+  rigid_extra_inertia_ = extra_inertia;
+  rigid_reaction.fill(0.0);
+  rigid_tire_force.fill(0.0);
+}
+
+void FEBody::set_pressure_faces(const std::vector<int64_t>& faces) {
+  if (faces.size() % 4 != 0) throw std::invalid_argument("pressure faces must be F x 4");
+  for (std::size_t k = 0; k < faces.size(); ++k)
+    if (faces[k] < 0 || faces[k] >= static_cast<int64_t>(n_)) {
+      std::ostringstream os;
+      os << "pressure face " << k / 4 << " refers to node " << faces[k] << " (mesh has " << n_
+         << " nodes)";
+      throw std::invalid_argument(os.str());
+    }
+  pface_ = faces;
+}
+
+void FEBody::set_pressure(double pressure, double t_start, double t_ramp) {
+  if (!std::isfinite(pressure) || pressure < 0.0) {
+    std::ostringstream os;
+    os << "pressure must be finite and >= 0 Pa, got " << pressure;
+    throw std::invalid_argument(os.str());
+  }
+  if (!(t_ramp >= 0.0) || !std::isfinite(t_start)) throw std::invalid_argument("pressure ramp times must be finite, t_ramp >= 0");
+  p_final_ = pressure;
+  p_start_ = t_start;
+  p_ramp_ = t_ramp;
+}
+
+double FEBody::pressure_at(double t) const {
+  if (p_ramp_ <= 0.0) return t >= p_start_ ? p_final_ : 0.0;
+  const double s = std::clamp((t - p_start_) / p_ramp_, 0.0, 1.0);
+  return p_final_ * 0.5 * (1.0 - std::cos(M_PI * s));
+}
+
+void FEBody::apply_pressure() {
+  std::fill(f_load_.begin(), f_load_.end(), 0.0);
+  p_now_ = pressure_at(time_);
+  if (pface_.empty() || p_now_ == 0.0) return;
+  const double gp = 1.0 / std::sqrt(3.0);
+  const double xi[4] = {-1, 1, 1, -1}, eta[4] = {-1, -1, 1, 1};
+  const std::size_t nf = pface_.size() / 4;
+  for (std::size_t fc = 0; fc < nf; ++fc) {
+    const int64_t* q = &pface_[4 * fc];
+    Vec3 X[4];
+    for (int a = 0; a < 4; ++a) X[a] = Vec3(x[3 * q[a]], x[3 * q[a] + 1], x[3 * q[a] + 2]);
+    for (int g = 0; g < 4; ++g) {
+      const double s = xi[g] * gp, t = eta[g] * gp;
+      Vec3 xs = Vec3::Zero(), xt = Vec3::Zero();
+      double N[4];
+      for (int a = 0; a < 4; ++a) {
+        N[a] = 0.25 * (1 + xi[a] * s) * (1 + eta[a] * t);
+        xs += 0.25 * xi[a] * (1 + eta[a] * t) * X[a];
+        xt += 0.25 * eta[a] * (1 + xi[a] * s) * X[a];
+      }
+      const Vec3 nda = xs.cross(xt);  // outward area element (unit Gauss weights)
+      for (int a = 0; a < 4; ++a)
+        for (int c = 0; c < 3; ++c) f_load_[3 * q[a] + c] -= p_now_ * N[a] * nda(c);
+    }
+  }
 }
 
 double FEBody::kinetic_energy() const {
   double e = 0.0;
+  for (int d = 0; d < 3; ++d)
+    e += 0.5 * rigid_extra_mass_ * rigid_velocity[d] * rigid_velocity[d] +
+         0.5 * rigid_extra_inertia_[d] * rigid_velocity[3 + d] * rigid_velocity[3 + d];
 #pragma omp parallel for reduction(+ : e) if (ne_ >= kParallelMin)
   for (std::size_t i = 0; i < n_; ++i)
     e += 0.5 * mass[i] * (v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);

@@ -29,7 +29,7 @@ fe_body.hpp documents the element and its stable-step bound.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -231,18 +231,56 @@ def check_presets(stretch_range=(0.5, 3.0)) -> dict:
                    for mode in _MODES} for name in YEOH_TABLE2}
 
 
+#: hourglass forms and their default coefficients
+HOURGLASS_FORMS = {"assumed_strain": 1.0, "flanagan_belytschko": 0.1}
+
+
 @dataclass(frozen=True)
 class FESettings:
-    """hourglass_coefficient: kappa of the stiffness hourglass (k = kappa G V0 sum|g|^2 / 8).
-    dt_safety: multiplies the element eigenvalue bound."""
+    """Settings of an FE body (SI).
 
-    hourglass_coefficient: float = 0.1
+    hourglass_form: "assumed_strain" (default: co-rotated, per mode and
+        direction, the bending energy of a rectangular element without the
+        parasitic shear, after Belytschko & Bindeman 1993; a layer one element
+        thick bends right) or "flanagan_belytschko" (isotropic stiffness
+        k = kappa G V0 sum|g|^2 / 8, which over-stiffens thin elements in
+        bending by ~(length/thickness)^2).  cpp/include/snowtire/fem/fe_body.hpp.
+    hourglass_coefficient: kappa; None = 1.0 for assumed_strain (exact
+        rectangular bending) and 0.1 for flanagan_belytschko (LS-DYNA's QM
+        default for its stiffness forms).
+    dt_safety: multiplies the element eigenvalue bound (0.9, LS-DYNA's TSSFAC).
+    gravity: (3,) m/s^2.
+    mass_damping: alpha (1/s) of the nodal damping force -alpha m v; 0 for
+        dynamics; quasi-static rigs use about twice the lowest angular
+        frequency of interest (critical damping of that mode).  The dissipated
+        energy is reported (``damping_energy``).
+    mass_scaling_dt: LS-DYNA DT2MS < 0 semantics (s): elements whose stable
+        step is below it get density added to reach it; 0 = off.  The added
+        mass is reported (``added_mass``); use it for quasi-static rigs, not
+        for dynamics whose inertia matters.
+    """
+
+    hourglass_coefficient: float | None = None
     dt_safety: float = 0.9
     gravity: tuple = (0.0, 0.0, 0.0)
+    mass_damping: float = 0.0
+    mass_scaling_dt: float = 0.0
+    hourglass_form: str = "assumed_strain"
 
     def __post_init__(self):
+        if self.hourglass_form not in HOURGLASS_FORMS:
+            raise InputError(f"hourglass_form must be one of {sorted(HOURGLASS_FORMS)}, "
+                             f"got {self.hourglass_form!r}")
+        if self.hourglass_coefficient is None:
+            object.__setattr__(self, "hourglass_coefficient",
+                               HOURGLASS_FORMS[self.hourglass_form])
         non_negative("hourglass_coefficient", self.hourglass_coefficient)
         positive("dt_safety", self.dt_safety)
+        non_negative("mass_damping", self.mass_damping, "1/s")
+        non_negative("mass_scaling_dt", self.mass_scaling_dt, "s")
+        g = finite_array("gravity", self.gravity)
+        if g.shape != (3,):
+            raise InputError(f"gravity must have 3 components, got shape {g.shape}")
 
 
 class FEBody:
@@ -271,8 +309,11 @@ class FEBody:
         self.settings = settings or FESettings()
         p = _core.FEParams()
         p.hourglass_coefficient = self.settings.hourglass_coefficient
+        p.hourglass_form = getattr(_core.HourglassForm, self.settings.hourglass_form)
         p.dt_safety = self.settings.dt_safety
         p.gravity = list(self.settings.gravity)
+        p.mass_damping = self.settings.mass_damping
+        p.mass_scaling_dt = self.settings.mass_scaling_dt
         try:
             self.core = _core.FEBody(nodes, hexes, mi.astype(np.int32), fibre,
                                      [_core_material(m) for m in self.materials], p)
@@ -284,9 +325,69 @@ class FEBody:
         return getattr(self.core, name)
 
     def energies(self) -> dict:
+        """Energies (J): kinetic, internal (strain), hourglass, damping (dissipated
+        by mass damping) and external_work (all non-internal forces and the
+        constraint reactions).  Balance: kinetic + internal + hourglass +
+        damping = external_work."""
         c = self.core
         return {"kinetic": c.kinetic_energy(), "internal": c.internal_energy(),
-                "hourglass": c.hourglass_energy(), "external_work": c.external_work()}
+                "hourglass": c.hourglass_energy(), "damping": c.damping_energy(),
+                "external_work": c.external_work()}
+
+    def prescribe(self, nodes, velocity=(0.0, 0.0, 0.0), dofs=(True, True, True)) -> None:
+        """Prescribe the velocity (m/s; (3,) or (len(nodes), 3)) of the DOFs
+        flagged in ``dofs`` (x, y, z) of ``nodes``."""
+        nodes = self._node_ids("nodes", nodes)
+        vel = finite_array("velocity", velocity).reshape(-1)
+        try:
+            self.core.set_prescribed(nodes, vel, [bool(d) for d in dofs])
+        except ValueError as e:
+            raise InputError(str(e)) from None
+
+    def set_pressure(self, faces, pressure: float, ramp_time: float = 0.0,
+                     start_time: float = 0.0) -> None:
+        """Follower pressure (Pa, >= 0) on ``faces`` ((F, 4) node ids, right-hand
+        normal out of the body), ramped smoothly from 0 at ``start_time`` to
+        ``pressure`` at ``start_time + ramp_time`` (s)."""
+        faces = np.asarray(faces)
+        if faces.ndim != 2 or faces.shape[1] != 4:
+            raise InputError(f"faces must have shape (F, 4), got {faces.shape}")
+        p = float(pressure)
+        if not np.isfinite(p) or p < 0.0:
+            raise InputError(f"pressure must be a finite gauge pressure >= 0 Pa, got {pressure!r}")
+        non_negative("ramp_time", ramp_time, "s")
+        try:
+            self.core.set_pressure_faces(faces.astype(np.int64))
+            self.core.set_pressure(p, float(start_time), float(ramp_time))
+        except ValueError as e:
+            raise InputError(str(e)) from None
+
+    def set_rigid(self, nodes, center=(0.0, 0.0, 0.0), extra_mass: float = 0.0,
+                  extra_inertia=(0.0, 0.0, 0.0)) -> None:
+        """Make ``nodes`` one rigid body (the rim) about ``center`` (m), with the
+        rim's own mass (kg) and world-axis inertia (kg m^2) added.  Its six DOFs
+        (x, y, z, rx, ry, rz) start prescribed at zero velocity; change them
+        with ``rigid_prescribed``, ``rigid_velocity`` and ``rigid_load``."""
+        nodes = self._node_ids("nodes", nodes)
+        c = finite_array("center", center).reshape(-1)
+        inertia = finite_array("extra_inertia", extra_inertia).reshape(-1)
+        if c.shape != (3,) or inertia.shape != (3,):
+            raise InputError("center and extra_inertia must have 3 components")
+        non_negative("extra_mass", extra_mass, "kg")
+        try:
+            self.core.set_rigid(nodes, float(extra_mass), inertia.tolist(), c.tolist())
+        except ValueError as e:
+            raise InputError(str(e)) from None
+
+    def _node_ids(self, name, nodes) -> np.ndarray:
+        ids = np.asarray(nodes).reshape(-1)
+        if ids.size and not np.issubdtype(ids.dtype, np.integer):
+            raise InputError(f"{name} must be integer node ids, got dtype {ids.dtype}")
+        ids = ids.astype(np.int64)
+        n = self.core.n_nodes
+        if ids.size and (ids.min() < 0 or ids.max() >= n):
+            raise InputError(f"{name} must lie in [0, {n}), got range [{ids.min()}, {ids.max()}]")
+        return ids
 
 
 #: tire-mesh material names (snowtire.tire.REGION_MATERIAL) -> presets
@@ -300,11 +401,30 @@ MESH_MATERIAL_PRESET = {
 }
 
 
-def materials_for_mesh(material_names, bulk_ratio: float = 20.0):
-    """(material_index, materials) for per-element mesh material names (TireMesh.material).
-    First piece only: cords *replace* the rubber in their elements (Table 3
-    density), the homogenised Table 2 belt/carcass densities are used as given;
-    the cord representation is issue 3's decision."""
+#: density (kg/m^3) of the rubber around explicit cord layers: the mean of
+#: Table 2's six plain compounds (tread, inner liner, sidewall, apex, bead
+#: filler, bead rubber: 1130-1230, mean 1150).  Table 2's belt (7530) and
+#: carcass (3850) densities include the cords; with the cords meshed as
+#: their own Table 3 layers, using them again would count the cord mass twice.
+SKIM_RUBBER_DENSITY = 1150.0
+
+
+def materials_for_mesh(material_names, bulk_ratio: float = 20.0,
+                       homogenised_density: bool = False):
+    """(material_index (E,), materials) for per-element mesh material names
+    (``TireMesh.material``).
+
+    Cord representation: the belts, carcass ply and bead bundle are their own
+    solid hex layers (one element through each gauge) with Table 3's
+    orthotropic constants and densities, the fibre direction per element.
+    The direction-aware element bound keeps their step near the in-plane
+    size (about 1 us, measured in ``benchmarks/fem_step.py``) where a
+    thickness-based estimate would give ~10x less.  The rubber around them
+    (belt and carcass "rubber" regions) keeps Table 2's Yeoh constants but
+    takes ``SKIM_RUBBER_DENSITY`` so that cord mass is not counted twice;
+    ``homogenised_density=True`` restores Table 2's densities (only right for a
+    mesh without separate cord layers).
+    """
     names = list(dict.fromkeys(np.asarray(material_names).tolist()))
     mats = []
     for n in names:
@@ -312,7 +432,12 @@ def materials_for_mesh(material_names, bulk_ratio: float = 20.0):
             raise InputError(f"no preset for mesh material {n!r}; "
                              f"known: {sorted(MESH_MATERIAL_PRESET)}")
         kind, preset = MESH_MATERIAL_PRESET[n]
-        mats.append(YeohMaterial.preset(preset, bulk_ratio) if kind == "yeoh"
-                    else OrthotropicMaterial.preset(preset))
+        if kind == "yeoh":
+            m = YeohMaterial.preset(preset, bulk_ratio)
+            if m.homogenised and not homogenised_density:
+                m = replace(m, density=SKIM_RUBBER_DENSITY, homogenised=False)
+            mats.append(m)
+        else:
+            mats.append(OrthotropicMaterial.preset(preset))
     lookup = {n: i for i, n in enumerate(names)}
     return np.array([lookup[n] for n in np.asarray(material_names).tolist()], dtype=np.int64), mats

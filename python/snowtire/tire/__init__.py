@@ -24,6 +24,7 @@ from .mesh import (
     face_normals,
     lug_centreline,
 )
+from .fe_model import TIRE_ROAD_MU_KINETIC, TIRE_ROAD_MU_STATIC, FETire
 from .quality import MeshQuality, aspect_ratios, check_mesh_quality, scaled_jacobians
 from .section import CORD_REGIONS, REGION_MATERIAL, OuterProfile, Region, Section, build_section
 
@@ -35,4 +36,5 @@ __all__ = [
     "cylindrical_frame", "lug_centreline",
     "MeshQuality", "check_mesh_quality", "scaled_jacobians", "aspect_ratios",
     "to_meshio", "surface_to_meshio", "write_vtu",
+    "FETire", "TIRE_ROAD_MU_STATIC", "TIRE_ROAD_MU_KINETIC",
 ]

@@ -9,6 +9,22 @@
 //     (zero for every linear field, so for rigid motion of any size),
 //     E_hg = 1/2 k sum_a |q_a|^2, f_I = -k sum_a gamma_aI q_a,
 //     k = kappa * G_hg * V0 * sum_I |g_I|^2 / 8  (G_hg the material's shear modulus).
+//   Hourglass, assumed-strain form (default; after Belytschko & Bindeman
+//     1993, LS-DYNA IHQ=6 in spirit): the mode amplitudes are taken in a
+//     co-rotated element frame (reference axes A along the natural
+//     directions, rotated by R = polar(F)), q_loc = R^T q, and each (mode,
+//     direction) gets the stiffness of the strain it would carry in a
+//     rectangular element, keeping only the terms that pure bending needs:
+//       mode xi_j xi_k, displacement along j: normal strain d u_j / d X_j,
+//         k = E_j V / (192 a_j^2)   (a_j the half-length along j; the
+//         parasitic shear d u_j / d X_k is dropped: no shear locking, so a
+//         layer one element thick bends with its true stiffness);
+//       along the third direction m: k = G V / (192 max(a_j, a_k)^2);
+//       mode xi eta zeta: k = E_i V / (576 a_i^2).
+//     E_j the Young's modulus along axis j, G the hourglass shear modulus;
+//     all times kappa (1 = the exact bending energy of a rectangular
+//     elastic element).  The FB form above over-stiffens the bending of
+//     thin elements by ~(length / thickness)^2.
 //   Mass: lumped, rho0 V0 / 8 per node.
 //   Stable step: per-element eigenvalue bound of the one-point stiffness with
 //     lumped mass (element eigenvalue inequality, so a bound for the mesh):
@@ -19,6 +35,20 @@
 //     its step from its in-plane size.  During the run
 //     dt_e = dt0_e * s_min(F) / sqrt(c^2 ratio)  (s_min the smallest principal
 //     stretch, the ratio the material's tangent growth), times `dt_safety`.
+//   Mass scaling (LS-DYNA DT2MS < 0 semantics): elements whose reference step
+//     is below `mass_scaling_dt` get their density raised by (target/dt_e)^2
+//     so that they reach it; the added mass is reported, never hidden.
+//   Loads: follower pressure on a face set (consistent bilinear nodal forces,
+//     2x2 Gauss, current geometry), ramped p(t) = p * (1 - cos(pi s))/2,
+//     s = (t - t_start)/t_ramp clipped to [0, 1]; mass-proportional damping
+//     f = -alpha m v (quasi-static rigs; dissipation reported).
+//   Rigid group (the rim): nodes moved as one rigid body with 6 DOFs, each
+//     prescribed (velocity) or free (applied force / moment).  Rotations use
+//     the world-axis diagonal inertia (exact for a rim turning about its
+//     axle with the other rotations prescribed; gyroscopic terms ignored).
+//   Energy: W_ext counts every non-internal force on the nodes (gravity,
+//     f_ext, pressure, contact) and the constraint reactions; with damping
+//     E_kin + E_int + E_hg + E_damp = W_ext up to the integration error.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -29,10 +59,15 @@
 
 namespace snowtire::fem {
 
+enum class HourglassForm : int { FlanaganBelytschko = 0, AssumedStrain = 1 };
+
 struct FEParams {
-  double hourglass_coefficient = 0.1;  // kappa (-)
+  double hourglass_coefficient = 1.0;  // kappa (-)
+  HourglassForm hourglass_form = HourglassForm::AssumedStrain;
   double dt_safety = 0.9;              // multiplies the element bound
   std::array<double, 3> gravity{0.0, 0.0, 0.0};
+  double mass_damping = 0.0;     // 1/s, alpha of f = -alpha m v (may change between steps)
+  double mass_scaling_dt = 0.0;  // s, DT2MS-like target (construction only); 0 = off
 };
 
 class FEBody : public solver::Body {
@@ -53,9 +88,37 @@ class FEBody : public solver::Body {
   double internal_energy() const { return e_int_; }
   double hourglass_energy() const { return e_hg_; }
   double external_work() const { return w_ext_; }
+  double damping_energy() const { return e_damp_; }
+  double physical_mass() const { return mass_physical_; }
+  double added_mass() const { return mass_added_; }
 
-  // Kinematic nodes: velocity prescribed (m/s); clear with an empty list.
-  void set_prescribed(const std::vector<int64_t>& nodes, const std::vector<double>& velocity);
+  // Follower pressure on faces (F x 4 node ids, right-hand normal out of the
+  // body: the pressure pushes against it).
+  void set_pressure_faces(const std::vector<int64_t>& faces);
+  void set_pressure(double pressure, double t_start, double t_ramp);
+  double pressure_at(double t) const;
+  double pressure() const { return p_now_; }
+  std::size_t n_pressure_faces() const { return pface_.size() / 4; }
+
+  // Rigid group: nodes, extra mass (kg) and world-axis inertia (kg m^2) of
+  // the rim itself, reference point (m).
+  void set_rigid(const std::vector<int64_t>& nodes, double extra_mass,
+                 std::array<double, 3> extra_inertia, std::array<double, 3> center);
+  bool has_rigid() const { return !rigid_nodes_.empty(); }
+  const std::vector<int64_t>& rigid_nodes() const { return rigid_nodes_; }
+  std::array<uint8_t, 6> rigid_prescribed{1, 1, 1, 1, 1, 1};  // per DOF (x y z rx ry rz)
+  std::array<double, 6> rigid_velocity{0, 0, 0, 0, 0, 0};    // m/s, rad/s (prescribed or state)
+  std::array<double, 6> rigid_load{0, 0, 0, 0, 0, 0};        // N, N m applied on free DOFs
+  std::array<double, 6> rigid_reaction{0, 0, 0, 0, 0, 0};    // N, N m: support on the rim (last step)
+  std::array<double, 6> rigid_tire_force{0, 0, 0, 0, 0, 0};  // N, N m: tire on the rim (last step)
+  std::array<double, 3> rigid_center{0, 0, 0};               // m
+  Mat3 rigid_rotation = Mat3::Identity();
+  double rigid_mass() const { return rigid_mass_; }
+
+  // Kinematic DOFs: velocity prescribed (m/s) on the DOFs flagged in `dofs`
+  // (x, y, z) of the nodes.
+  void set_prescribed(const std::vector<int64_t>& nodes, const std::vector<double>& velocity,
+                      std::array<bool, 3> dofs = {true, true, true});
   void clear_prescribed();
   // Evaluate forces, stresses and energies at the current positions.
   void evaluate();
@@ -67,6 +130,7 @@ class FEBody : public solver::Body {
   std::vector<double> volume0, jacobian;          // E
   std::vector<double> dt_element0;                // E, reference bound (s) before dt_safety
   std::vector<double> element_energy;             // E, internal (J)
+  std::vector<double> mass_scale;                 // E, density factor from mass scaling (1 = none)
   FEParams params;
 
  private:
@@ -76,14 +140,27 @@ class FEBody : public solver::Body {
   std::vector<FEMaterialPtr> mats_;
   std::vector<double> g_;      // E x 8 x 3 reference gradients
   std::vector<double> gamma_;  // E x 4 x 8 hourglass vectors
-  std::vector<double> khg_;    // E
+  std::vector<double> khg_;    // E (FB) or E x 12 (assumed strain: mode x local direction)
+  std::vector<double> A_;      // E x 9 reference element frames (columns), assumed strain
   std::vector<double> Q_;      // E x 9 fibre frames (row-major)
   std::vector<double> fe_;     // E x 24 element forces (gathered per node)
   std::vector<int64_t> node_elem_start_, node_elem_;  // CSR node -> (element*8 + local)
   std::vector<double> dt_now_;  // E
-  std::vector<uint8_t> fixed_;
+  std::vector<uint8_t> fixed_;   // 3N, per DOF
   std::vector<double> vfix_;
-  double e_int_ = 0.0, e_hg_ = 0.0, w_ext_ = 0.0, e_kin_n_ = 0.0;
+  std::vector<double> f_int_;    // 3N internal + hourglass
+  std::vector<double> f_load_;   // 3N pressure
+  std::vector<int64_t> pface_;
+  double p_final_ = 0.0, p_start_ = 0.0, p_ramp_ = 0.0, p_now_ = 0.0;
+  std::vector<int64_t> rigid_nodes_;
+  std::vector<uint8_t> is_rigid_;
+  std::vector<double> rigid_r0_;  // 3 per rigid node, offsets in the body frame
+  double rigid_extra_mass_ = 0.0, rigid_mass_ = 0.0;
+  std::array<double, 3> rigid_extra_inertia_{0, 0, 0};
+  double mass_physical_ = 0.0, mass_added_ = 0.0;
+  double e_int_ = 0.0, e_hg_ = 0.0, w_ext_ = 0.0, e_kin_n_ = 0.0, e_damp_ = 0.0;
+  void integrate_rigid(double dt_kick, double dt, double& wext, double& ekn);
+  void apply_pressure();
   double time_ = 0.0;
   bool evaluated_ = false;
 };

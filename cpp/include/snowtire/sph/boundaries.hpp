@@ -3,30 +3,19 @@
 // Coulomb friction.  Each moves at a prescribed velocity and records the
 // total force the particles exert on it.
 //
-// Normal force per particle: F_n = k g - c dg/dt (>= 0), g = r_c - distance,
-//   k = stiffness_scale * m / dt^2   (LS-DYNA SOFT=1 form, SOFSCL-like scale)
-//   c = 2 damping_ratio sqrt(k m)
-// Friction (LS-DYNA style): an elastic tangential stick spring per particle,
-//   F_t = -k u_t - c v_t,  u_t the accumulated tangential slip while in contact,
-// scaled back to mu F_n (and u_t with it) when it exceeds the Coulomb limit,
-// mu = mu_k + (mu_s - mu_k) exp(-decay |v_t|).
+// The contact law (penalty normal force, elastic-stick Coulomb friction) is
+// snowtire/solver/penalty.hpp.
 #pragma once
 #include <array>
 #include <memory>
 
 #include "snowtire/solver/component.hpp"
+#include "snowtire/solver/penalty.hpp"
 #include "snowtire/sph/sph_body.hpp"
 
 namespace snowtire::sph {
 
-struct WallContact {
-  double contact_distance = 0.0;   // m, r_c: usually half the particle spacing
-  double stiffness_scale = 0.1;    // k = scale * m / dt^2
-  double damping_ratio = 0.3;      // fraction of critical, normal direction
-  double mu_static = 0.0;
-  double mu_kinetic = 0.0;
-  double decay = 0.0;              // s/m, LS-DYNA DC
-};
+using WallContact = solver::ContactLaw;
 
 class RigidWall : public solver::Interaction {
  public:

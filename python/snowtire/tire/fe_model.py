@@ -1,0 +1,103 @@
+"""An FE tire ready to run: the hex body of a ``TireMesh`` with its materials,
+inflation pressure on the inner liner and the rim as a rigid body.
+
+>>> from snowtire.tire import TIRE_175_65R14, build_tire_mesh, FETire
+>>> tire = FETire(build_tire_mesh(TIRE_175_65R14))
+>>> tire.inflate(220e3, ramp_time=0.02)
+
+Conventions (SI): axle along y through the origin, z up; the rim group holds
+the ``rim`` node set (rim seat and flange faces of the beads), six DOFs
+prescribed at zero velocity until changed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import InputError, non_negative
+from ..fem import FEBody, FESettings, materials_for_mesh
+from .mesh import TireMesh, face_normals
+
+#: plate/road friction against the tire: paper section 4.1 (tire-road
+#: static 0.8, kinetic 0.5, from its ref. [43])
+TIRE_ROAD_MU_STATIC = 0.8
+TIRE_ROAD_MU_KINETIC = 0.5
+
+
+class FETire:
+    """FE body of a tire mesh with pressure faces and a rigid rim.
+
+    Args:
+        mesh: a ``TireMesh`` (``build_tire_mesh``).
+        settings: ``FESettings`` (damping, mass scaling, hourglass).
+        bulk_ratio: K/mu of the Yeoh compounds (default 20; see ``snowtire.fem``).
+        rim_mass: kg, rim_inertia: (3,) kg m^2 about x, y, z: the rim's own
+            inertia added to the rigid group (0 for prescribed-motion rigs).
+    """
+
+    def __init__(self, mesh: TireMesh, settings: FESettings | None = None,
+                 bulk_ratio: float = 20.0, rim_mass: float = 0.0,
+                 rim_inertia=(0.0, 0.0, 0.0)):
+        if not isinstance(mesh, TireMesh):
+            raise InputError(f"mesh must be a TireMesh, got {type(mesh).__name__}")
+        self.mesh = mesh
+        self.material_index, self.materials = materials_for_mesh(mesh.material, bulk_ratio)
+        fibre = np.array(mesh.fibre, dtype=float)
+        rubber = np.linalg.norm(fibre, axis=1) == 0.0
+        fibre[rubber] = (1.0, 0.0, 0.0)  # unused by isotropic rubber
+        self.body = FEBody(mesh.nodes, mesh.hexes, self.material_index, self.materials,
+                           fibre=fibre, settings=settings)
+        self.body.set_pressure(mesh.inner_liner_faces, 0.0)
+        self.body.set_rigid(mesh.rim_nodes, (0.0, 0.0, 0.0), rim_mass, rim_inertia)
+        outer = mesh.node_sets["outer"]
+        # crown nodes: outer surface within 10 % of the tread width of the
+        # centre plane and in the upper half of the tread radius range
+        y = mesh.nodes[outer, 1]
+        r = np.hypot(mesh.nodes[outer, 0], mesh.nodes[outer, 2])
+        crown = (np.abs(y) <= 0.1 * mesh.construction.tread_width) & (r >= r.max() - 0.003)
+        self.crown_nodes = outer[crown]
+
+    @property
+    def core(self):
+        """The C++ body (add it to a ``_core.Stepper``)."""
+        return self.body.core
+
+    def inflate(self, pressure: float, ramp_time: float = 0.02, start_time: float = 0.0):
+        """Ramp the inflation (gauge) pressure to ``pressure`` (Pa) over
+        ``ramp_time`` (s) from ``start_time`` (s)."""
+        p = float(pressure)
+        if not np.isfinite(p) or p < 0.0:
+            raise InputError(f"inflation pressure must be a finite gauge pressure >= 0 Pa, "
+                             f"got {pressure!r}")
+        non_negative("ramp_time", ramp_time, "s")
+        self.body.set_pressure(self.mesh.inner_liner_faces, p, ramp_time, start_time)
+
+    def crown_radius(self) -> float:
+        """Mean radius (m) of the crown nodes (outer surface at the centre plane)."""
+        x = self.core.x[self.crown_nodes]
+        return float(np.hypot(x[:, 0], x[:, 2]).mean())
+
+    def outer_node_area(self) -> np.ndarray:
+        """(N,) tributary outer-surface area per node (m^2, current geometry):
+        a quarter of each adjacent outer face."""
+        faces = self.mesh.outer_faces
+        a = np.linalg.norm(face_normals(self.core.x, faces), axis=1)
+        area = np.zeros(self.core.n_nodes)
+        np.add.at(area, faces.ravel(), np.repeat(a / 4.0, 4))
+        return area
+
+    def footprint(self, plate) -> dict:
+        """Contact patch against a ``_core.FEPlaneContact``: area (m^2, tributary
+        area of the nodes carrying load), mean pressure (Pa), normal force (N),
+        length (m, along x) and width (m, along y) of the loaded nodes."""
+        fn = np.asarray(plate.normal_force)
+        nodes = np.asarray(plate.nodes)
+        on = fn > 0.0
+        if not on.any():
+            return {"area": 0.0, "mean_pressure": 0.0, "normal_force": 0.0,
+                    "length": 0.0, "width": 0.0, "n_nodes": 0}
+        area = float(self.outer_node_area()[nodes[on]].sum())
+        x = self.core.x[nodes[on]]
+        force = float(fn[on].sum())
+        return {"area": area, "mean_pressure": force / area, "normal_force": force,
+                "length": float(np.ptp(x[:, 0])), "width": float(np.ptp(x[:, 1])),
+                "n_nodes": int(on.sum())}
