@@ -228,13 +228,14 @@ def block(nx, ny, nz, h):
     return X, np.array(H)
 
 
-def oscillate(nx, ny, nz, setup, n_chunks=40, chunk=50):
+def oscillate(nx, ny, nz, setup, n_chunks=40, chunk=50, dt_scale=1.0):
     X, H = block(nx, ny, nz, 0.01)
     b = fem.FEBody(X, H, np.zeros(len(H), int), [fem.YeohMaterial.preset("tread")])
     setup(b, X, X.max(axis=0))
     b.evaluate()
     e0 = b.kinetic_energy() + b.internal_energy() + b.hourglass_energy()
     stp = _core.Stepper()
+    stp.dt_scale = dt_scale
     stp.add_body(b.core)
     worst, hg, ei, ek = 0.0, [], [], []
     for _ in range(n_chunks):
@@ -262,16 +263,22 @@ def test_free_oscillation_energy_balance():
 
 def test_free_bending_energy_balance():
     # bending released from a bent shape, 2 hexes through the thickness: the
-    # energy still balances (measured 1.8 %); the hourglass share is higher
-    # (measured 14 %: coarse bending is carried partly by hourglass modes).
+    # bending is carried largely by the hourglass modes (measured max
+    # hourglass / internal 31 %; with the assumed-strain form that is the
+    # element's bending energy, not a spurious mode).  The form is the exact
+    # gradient of its energy, so the energy error is the time discretisation
+    # of the stiff bending modes: measured 5.2 % at the default step, 0.9 % at
+    # half of it, 0.16 % at a quarter.
     def bend(b, X, L):
         u = np.zeros_like(X)
         u[:, 2] = 0.016 * ((X[:, 0] - L[0] / 2) / L[0]) ** 2
         u[:, 0] = 0.08 * (X[:, 2] - L[2] / 2) * (X[:, 0] - L[0] / 2) / L[0]
         b.x[:] = X + u
     e0, worst, hg_ratio, ek_max = oscillate(4, 2, 2, bend)
-    assert worst < 0.05
+    assert worst < 0.06
     assert ek_max > 0.05 * e0
+    _, worst_half, _, _ = oscillate(4, 2, 2, bend, n_chunks=80, dt_scale=0.5)
+    assert worst_half < 0.25 * worst
 
 
 def cube_dilatational_dt(L, K, rho):

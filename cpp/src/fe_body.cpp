@@ -19,6 +19,7 @@ namespace {
 constexpr double kXi[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
                               {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
 constexpr std::size_t kParallelMin = 2048;  // elements; below, one thread
+constexpr long long kDtRefresh = 4;          // evaluations between element-step updates
 constexpr int kVoigt[3][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}};
 }  // namespace
 
@@ -50,7 +51,7 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
   gamma_.assign(32 * ne_, 0.0);
   const bool as_form = params.hourglass_form == HourglassForm::AssumedStrain;
   khg_.assign(as_form ? 12 * ne_ : ne_, 0.0);
-  A_.assign(as_form ? 9 * ne_ : 0, 0.0);
+  A_.assign(as_form ? 24 * ne_ : 0, 0.0);
   Q_.assign(9 * ne_, 0.0);
   fe_.assign(24 * ne_, 0.0);
   fixed_.assign(3 * n_, 0);
@@ -139,8 +140,6 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
       Vec3 t2 = A.col(ord[0]).cross(A.col(ord[1]));
       if (t2.dot(T.col(ord[2])) < 0.0) t2 = -t2;
       A.col(ord[2]) = t2;
-      for (int r = 0; r < 3; ++r)
-        for (int cc = 0; cc < 3; ++cc) A_[9 * e + 3 * r + cc] = A(r, cc);
       const Mat6 Cg = mt->small_strain_stiffness(Q);
       const Mat6 Sg = Cg.inverse();
       double Ej[3];
@@ -162,6 +161,14 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
       }
       for (int i = 0; i < 3; ++i) khg_[12 * e + 9 + i] = kap * Ej[i] * V / (576.0 * len[i] * len[i]);
       for (int q = 0; q < 12; ++q) khg_max = std::max(khg_max, khg_[12 * e + q]);
+      // M_a = A diag(k_a) A^T, stored as (xx yy zz xy yz zx)
+      for (int al = 0; al < 4; ++al) {
+        const Vec3 kd(khg_[12 * e + 3 * al], khg_[12 * e + 3 * al + 1], khg_[12 * e + 3 * al + 2]);
+        const Mat3 M = A * kd.asDiagonal() * A.transpose();
+        double* mm = &A_[24 * e + 6 * al];
+        mm[0] = M(0, 0); mm[1] = M(1, 1); mm[2] = M(2, 2);
+        mm[3] = M(0, 1); mm[4] = M(1, 2); mm[5] = M(2, 0);
+      }
     } else {
       khg_[e] = params.hourglass_coefficient * mt->hourglass_modulus() * V * sumg2 / 8.0;
       khg_max = khg_[e];
@@ -255,6 +262,7 @@ void FEBody::clear_prescribed() {
 
 void FEBody::evaluate() {
   const bool as_form = params.hourglass_form == HourglassForm::AssumedStrain;
+  const bool refresh_dt = (eval_count_++ % kDtRefresh) == 0;
   double eint = 0.0, ehg = 0.0;
   long long bad = -1;
   double badJ = 0.0;
@@ -262,11 +270,15 @@ void FEBody::evaluate() {
   for (std::size_t e = 0; e < ne_; ++e) {
     const int64_t* h = &hex_[8 * e];
     const double* G = &g_[24 * e];
-    Mat3 F = Mat3::Zero();
+    double xe[24];
     for (int a = 0; a < 8; ++a) {
-      const Vec3 xa(x[3 * h[a]], x[3 * h[a] + 1], x[3 * h[a] + 2]);
-      F += xa * Eigen::RowVector3d(G[3 * a], G[3 * a + 1], G[3 * a + 2]);
+      const double* xp = &x[3 * h[a]];
+      xe[3 * a] = xp[0]; xe[3 * a + 1] = xp[1]; xe[3 * a + 2] = xp[2];
     }
+    Mat3 F = Mat3::Zero();
+    for (int a = 0; a < 8; ++a)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) F(i, j) += xe[3 * a + i] * G[3 * a + j];
     const double J = F.determinant();
     jacobian[e] = J;
     double* fo = &fe_[24 * e];
@@ -296,30 +308,31 @@ void FEBody::evaluate() {
       fo[3 * a] = fa.x(); fo[3 * a + 1] = fa.y(); fo[3 * a + 2] = fa.z();
     }
     if (as_form) {
-      // co-rotated assumed-strain form: R = polar(F) by Higham's iteration
-      Mat3 R = F;
-      for (int it = 0; it < 20; ++it) {
-        const Mat3 Rn = 0.5 * (R + R.inverse().transpose());
-        const double d = (Rn - R).cwiseAbs().maxCoeff();
-        R = Rn;
-        if (d < 1e-12) break;
-      }
-      Mat3 A;
-      for (int r = 0; r < 3; ++r)
-        for (int cc = 0; cc < 3; ++cc) A(r, cc) = A_[9 * e + 3 * r + cc];
-      const Mat3 RA = R * A;
+      // assumed-strain form in the reference frame: the mode vectors pulled
+      // back by the element's F, qt = F^-1 q (invariant under rotation), and
+      // E = 1/2 sum_a qt_a^T M_a qt_a, M_a = A diag(k_a) A^T.  The forces are
+      // its exact gradient, f_I = -sum_a F^-T M_a qt_a (gamma_aI - g_I . qt_a),
+      // so the form conserves energy and is objective.
+      const Mat3 Finv = F.inverse();
       const double* gm = &gamma_[32 * e];
-      const double* kk = &khg_[12 * e];
+      const double* mm0 = &A_[24 * e];
       for (int al = 0; al < 4; ++al) {
-        Vec3 q = Vec3::Zero();
-        for (int a = 0; a < 8; ++a)
-          q += gm[8 * al + a] * Vec3(x[3 * h[a]], x[3 * h[a] + 1], x[3 * h[a] + 2]);
-        const Vec3 ql = RA.transpose() * q;
-        const Vec3 fl(kk[3 * al] * ql(0), kk[3 * al + 1] * ql(1), kk[3 * al + 2] * ql(2));
-        ehg += 0.5 * ql.dot(fl);
-        const Vec3 fw = RA * fl;
-        for (int a = 0; a < 8; ++a)
-          for (int c = 0; c < 3; ++c) fo[3 * a + c] -= gm[8 * al + a] * fw(c);
+        const double* ga = gm + 8 * al;
+        double q0 = 0.0, q1 = 0.0, q2 = 0.0;
+        for (int a = 0; a < 8; ++a) {
+          q0 += ga[a] * xe[3 * a]; q1 += ga[a] * xe[3 * a + 1]; q2 += ga[a] * xe[3 * a + 2];
+        }
+        const Vec3 qt = Finv * Vec3(q0, q1, q2);
+        const double* mm = mm0 + 6 * al;
+        const Vec3 mq(mm[0] * qt(0) + mm[3] * qt(1) + mm[5] * qt(2),
+                      mm[3] * qt(0) + mm[1] * qt(1) + mm[4] * qt(2),
+                      mm[5] * qt(0) + mm[4] * qt(1) + mm[2] * qt(2));
+        ehg += 0.5 * qt.dot(mq);
+        const Vec3 w = Finv.transpose() * mq;
+        for (int a = 0; a < 8; ++a) {
+          const double c = ga[a] - (G[3 * a] * qt(0) + G[3 * a + 1] * qt(1) + G[3 * a + 2] * qt(2));
+          fo[3 * a] -= c * w(0); fo[3 * a + 1] -= c * w(1); fo[3 * a + 2] -= c * w(2);
+        }
       }
     }
     // hourglass (total Lagrangian stiffness form)
@@ -329,17 +342,20 @@ void FEBody::evaluate() {
       for (int al = 0; al < 4; ++al) {
         Vec3 q = Vec3::Zero();
         for (int a = 0; a < 8; ++a)
-          q += gm[8 * al + a] * Vec3(x[3 * h[a]], x[3 * h[a] + 1], x[3 * h[a] + 2]);
+          q += gm[8 * al + a] * Vec3(xe[3 * a], xe[3 * a + 1], xe[3 * a + 2]);
         ehg += 0.5 * k * q.squaredNorm();
         for (int a = 0; a < 8; ++a)
           for (int c = 0; c < 3; ++c) fo[3 * a + c] -= k * gm[8 * al + a] * q(c);
       }
     }
-    // stable-step update: smallest principal stretch and tangent growth
-    Eigen::SelfAdjointEigenSolver<Mat3> es;
-    es.computeDirect(F.transpose() * F, Eigen::EigenvaluesOnly);
-    const double smin = std::sqrt(std::max(es.eigenvalues().minCoeff(), 0.0));
-    dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(mt->wave_speed_sq_ratio(F));
+    // stable-step update: smallest principal stretch and tangent growth,
+    // every kDtRefresh evaluations (shapes change by ~1e-4 in that many steps)
+    if (refresh_dt) {
+      Eigen::SelfAdjointEigenSolver<Mat3> es;
+      es.computeDirect(F.transpose() * F, Eigen::EigenvaluesOnly);
+      const double smin = std::sqrt(std::max(es.eigenvalues().minCoeff(), 0.0));
+      dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(mt->wave_speed_sq_ratio(F));
+    }
   }
   if (bad >= 0) {
     std::ostringstream os;

@@ -10,10 +10,10 @@
 //     E_hg = 1/2 k sum_a |q_a|^2, f_I = -k sum_a gamma_aI q_a,
 //     k = kappa * G_hg * V0 * sum_I |g_I|^2 / 8  (G_hg the material's shear modulus).
 //   Hourglass, assumed-strain form (default; after Belytschko & Bindeman
-//     1993, LS-DYNA IHQ=6 in spirit): the mode amplitudes are taken in a
-//     co-rotated element frame (reference axes A along the natural
-//     directions, rotated by R = polar(F)), q_loc = R^T q, and each (mode,
-//     direction) gets the stiffness of the strain it would carry in a
+//     1993, LS-DYNA IHQ=6 in spirit): the mode vectors are pulled back to
+//     the reference, qt_a = F^-1 q_a (rotation-invariant), read in the
+//     element's reference axes A (along the natural directions), and each
+//     (mode, direction) gets the stiffness of the strain it would carry in a
 //     rectangular element, keeping only the terms that pure bending needs:
 //       mode xi_j xi_k, displacement along j: normal strain d u_j / d X_j,
 //         k = E_j V / (192 a_j^2)   (a_j the half-length along j; the
@@ -23,8 +23,10 @@
 //       mode xi eta zeta: k = E_i V / (576 a_i^2).
 //     E_j the Young's modulus along axis j, G the hourglass shear modulus;
 //     all times kappa (1 = the exact bending energy of a rectangular
-//     elastic element).  The FB form above over-stiffens the bending of
-//     thin elements by ~(length / thickness)^2.
+//     elastic element).  E_hg = 1/2 sum qt^T M qt and the forces are its
+//     exact gradient (energy-conserving).  The FB form above gets the bending
+//     of one-element-thick layers wrong by a factor ~2 either way depending
+//     on the aspect ratio (tests/test_fem_loads.py).
 //   Mass: lumped, rho0 V0 / 8 per node.
 //   Stable step: per-element eigenvalue bound of the one-point stiffness with
 //     lumped mass (element eigenvalue inequality, so a bound for the mesh):
@@ -141,7 +143,7 @@ class FEBody : public solver::Body {
   std::vector<double> g_;      // E x 8 x 3 reference gradients
   std::vector<double> gamma_;  // E x 4 x 8 hourglass vectors
   std::vector<double> khg_;    // E (FB) or E x 12 (assumed strain: mode x local direction)
-  std::vector<double> A_;      // E x 9 reference element frames (columns), assumed strain
+  std::vector<double> A_;      // E x 4 x 6 assumed-strain mode stiffness M_a = A diag(k_a) A^T
   std::vector<double> Q_;      // E x 9 fibre frames (row-major)
   std::vector<double> fe_;     // E x 24 element forces (gathered per node)
   std::vector<int64_t> node_elem_start_, node_elem_;  // CSR node -> (element*8 + local)
@@ -163,6 +165,7 @@ class FEBody : public solver::Body {
   void apply_pressure();
   double time_ = 0.0;
   bool evaluated_ = false;
+  long long eval_count_ = 0;
 };
 
 }  // namespace snowtire::fem

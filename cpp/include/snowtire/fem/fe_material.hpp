@@ -62,6 +62,7 @@ class Yeoh : public FEMaterial {
 
 class Orthotropic : public FEMaterial {
  public:
+  EIGEN_MAKE_ALIGNED_OPERATOR_NEW  // Mat6 members: aligned with -march=native (AVX)
   // Moduli (Pa), LS-DYNA minor Poisson ratios nu_ba, nu_ca, nu_cb, density.
   Orthotropic(double ea, double eb, double ec, double nu_ba, double nu_ca, double nu_cb,
               double gab, double gbc, double gca, double density);
