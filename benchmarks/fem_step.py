@@ -2,20 +2,23 @@
 
 Prints JSON: element-steps per second (internal forces, hourglass control,
 central-difference update, in the shared Stepper), the stable time step and
-the element that sets it, per material.  The tire is given a small random
-velocity field so every element deforms.  Issue 3's target: >= 1e7
-element-steps/s on 2 cores; mass scaling, inflation and the stiffness-rig wall
-time are not built yet and are reported as null.
+the element that sets it, per material, the step and added mass with the
+rigs' DT2MS mass scaling, and the wall time of the radial stiffness rig
+(175/65R14, 220 kPa, 25 mm at 0.1 m/s; the paper's rig tire).  The tire is
+given a small random velocity field so every element deforms.  Issue 3's
+target: >= 1e7 element-steps/s on 2 cores.
 
-    python benchmarks/fem_step.py [--steps 200] [--bulk-ratio 20]
+    python benchmarks/fem_step.py [--steps 200] [--bulk-ratio 20] [--no-rig]
 """
 import argparse
 import json
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from snowtire import _core, fem, tire
+from snowtire.tire import rigs
 
 
 def main() -> None:
@@ -24,11 +27,20 @@ def main() -> None:
     ap.add_argument("--bulk-ratio", type=float, default=20.0)
     ap.add_argument("--tread", default="radial", choices=["polished", "radial", "s_shape"])
     ap.add_argument("--height", type=float, default=0.017, help="tread height (m)")
+    ap.add_argument("--hourglass", default="assumed_strain",
+                    choices=["assumed_strain", "flanagan_belytschko"])
+    ap.add_argument("--no-rig", action="store_true", help="skip the radial rig (minutes)")
+    ap.add_argument("--rig-resolution", type=float, default=1.0)
+    ap.add_argument("--rig-speed", type=float, default=0.1, help="plate speed (m/s)")
     a = ap.parse_args()
     mesh = tire.build_tire_mesh(tire.TIRE_600_12,
                                 tread=tire.TreadPattern(kind=a.tread, height=a.height))
     index, mats = fem.materials_for_mesh(mesh.material, bulk_ratio=a.bulk_ratio)
-    body = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=mesh.fibre)
+    fibre = np.where(np.linalg.norm(mesh.fibre, axis=1)[:, None] > 0, mesh.fibre, [1.0, 0, 0])
+    settings = fem.FESettings(hourglass_form=a.hourglass)
+    body = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=fibre, settings=settings)
+    scaled = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=fibre,
+                        settings=replace(settings, mass_scaling_dt=rigs.RIG_MASS_SCALING_DT))
     rng = np.random.default_rng(0)
     body.core.v[:] = rng.normal(scale=1e-3, size=body.core.v.shape)
     stepper = _core.Stepper()
@@ -44,6 +56,18 @@ def main() -> None:
         sel = index == k
         per_material[getattr(m, "name", str(k))] = {"elements": int(sel.sum()),
                                                     "min_dt_s": float(dte[sel].min())}
+    rig = None
+    if not a.no_rig:
+        rmesh = tire.build_tire_mesh(tire.TIRE_175_65R14, resolution=a.rig_resolution)
+        r = rigs.radial_stiffness(rmesh, 220e3, deflection=0.025, speed=a.rig_speed)
+        rated = tire.TIRE_175_65R14.rated_load * 9.81
+        rig = {"tire": "175/65R14", "elements": r.info["elements"], "pressure_Pa": 220e3,
+               "deflection_m": 0.025, "speed_m_per_s": a.rig_speed,
+               "wall_time_s": r.info["wall_time"], "steps": r.info["steps"],
+               "added_mass_kg": r.info["added_mass"], "mass_kg": r.info["mass"],
+               "secant_stiffness_at_rated_load_N_per_m":
+                   rated / float(np.interp(rated, r.force, r.displacement)),
+               "radius_growth": r.info["radius_growth"]}
     print(json.dumps({
         "benchmark": "fem_step",
         "mesh": {"tire": "600-12", "tread": a.tread, "tread_height_m": a.height,
@@ -55,9 +79,12 @@ def main() -> None:
         "element_steps_per_s": mesh.hexes.shape[0] * a.steps / wall,
         "stable_dt_s": dt0,
         "stable_dt_by_material_s": per_material,
-        "stable_dt_with_mass_scaling_s": None,
-        "added_mass_fraction": None,
-        "radial_stiffness_rig_wall_time_s": None,
+        "hourglass_form": a.hourglass,
+        "mass_scaling_target_dt_s": rigs.RIG_MASS_SCALING_DT,
+        "stable_dt_with_mass_scaling_s": scaled.core.stable_dt(),
+        "added_mass_fraction": scaled.core.added_mass / scaled.core.physical_mass,
+        "radial_stiffness_rig": rig,
+        "radial_stiffness_rig_wall_time_s": rig["wall_time_s"] if rig else None,
         "target_element_steps_per_s": 1e7,
     }, indent=2))
 

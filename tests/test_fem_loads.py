@@ -22,9 +22,12 @@ def block(lx, ly, lz, nx, ny, nz):
 
     def nid(i, j, k):
         return (i * (ny + 1) + j) * (nz + 1) + k
-    hexes = [[nid(i, j, k), nid(i + 1, j, k), nid(i + 1, j + 1, k), nid(i, j + 1, k),
-              nid(i, j, k + 1), nid(i + 1, j, k + 1), nid(i + 1, j + 1, k + 1), nid(i, j + 1, k + 1)]
-             for i in range(nx) for j in range(ny) for k in range(nz)]
+    hexes = []
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                q = [nid(i, j, k), nid(i + 1, j, k), nid(i + 1, j + 1, k), nid(i, j + 1, k)]
+                hexes.append(q + [n + 1 for n in q])
     return nodes, np.array(hexes)
 
 
@@ -38,7 +41,8 @@ def annulus(a, b, nr, nt, thick):
     hexes = []
     for i in range(nr):
         for j in range(nt):
-            q = [i * (nt + 1) + j, (i + 1) * (nt + 1) + j, (i + 1) * (nt + 1) + j + 1, i * (nt + 1) + j + 1]
+            lo, hi = i * (nt + 1) + j, (i + 1) * (nt + 1) + j
+            q = [lo, hi, hi + 1, lo + 1]
             hexes.append(q + [k + nb for k in q])
     return nodes, np.array(hexes)
 
@@ -79,7 +83,8 @@ def test_lame_thick_cylinder(nu):
     cen = nodes[hexes].mean(axis=1)
     rc, th = np.hypot(cen[:, 0], cen[:, 1]), np.arctan2(cen[:, 1], cen[:, 0])
     s = body.stress
-    s_tt = s[:, 0] * np.sin(th) ** 2 + s[:, 1] * np.cos(th) ** 2 - 2 * s[:, 3] * np.sin(th) * np.cos(th)
+    sn, cs = np.sin(th), np.cos(th)
+    s_tt = s[:, 0] * sn**2 + s[:, 1] * cs**2 - 2 * s[:, 3] * sn * cs
     assert np.max(np.abs(s_tt - (A + B / rc**2))) < 0.01 * (A + B / a**2)
     e = body.energies()
     assert e["kinetic"] < 1e-6 * e["internal"]

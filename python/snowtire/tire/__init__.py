@@ -4,6 +4,7 @@
 >>> mesh = build_tire_mesh(TIRE_600_12, paper_tread("radial", 0.017))
 """
 from .export import surface_to_meshio, to_meshio, write_vtu
+from .fe_model import TIRE_ROAD_MU_KINETIC, TIRE_ROAD_MU_STATIC, FETire
 from .geometry import (
     PAPER_TREAD_HEIGHTS,
     TIRE_175_65R14,
@@ -24,7 +25,6 @@ from .mesh import (
     face_normals,
     lug_centreline,
 )
-from .fe_model import TIRE_ROAD_MU_KINETIC, TIRE_ROAD_MU_STATIC, FETire
 from .quality import MeshQuality, aspect_ratios, check_mesh_quality, scaled_jacobians
 from .section import CORD_REGIONS, REGION_MATERIAL, OuterProfile, Region, Section, build_section
 

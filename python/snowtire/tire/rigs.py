@@ -38,6 +38,11 @@ from .mesh import TireMesh
 #: damping during the rigs (1/s): about 0.25 x critical for the first
 #: vertical mode (~80 Hz, omega ~ 500 rad/s) -- a documented engineering choice
 RIG_MASS_DAMPING = 250.0
+#: mass scaling of the rigs (s, DT2MS): the thinnest cord-ply and skim
+#: elements (~1 us) are brought to 2 us; this adds ~4 % of the tire mass at
+#: the default mesh (reported in ``info['added_mass']``), harmless in a
+#: quasi-static test and it halves the cost
+RIG_MASS_SCALING_DT = 2.0e-6
 
 
 @dataclass
@@ -92,7 +97,7 @@ class RigResult:
 def _tire(mesh, settings: FESettings | None, damping: float) -> FETire:
     if not isinstance(mesh, TireMesh):
         raise InputError(f"mesh must be a TireMesh, got {type(mesh).__name__}")
-    s = settings or FESettings()
+    s = settings or FESettings(mass_scaling_dt=RIG_MASS_SCALING_DT)
     s = replace(s, mass_damping=damping)
     return FETire(mesh, s)
 
@@ -167,7 +172,8 @@ def radial_stiffness(mesh: TireMesh, pressure: float = 220e3, deflection: float 
         speed: plate speed (m/s).
         inflation_time, settle_time: pressure ramp and hold before loading (s).
         damping: mass damping alpha (1/s) during the whole test.
-        settings: FE settings (mass scaling, hourglass); its damping is replaced.
+        settings: FE settings (mass scaling, hourglass); its damping is
+            replaced.  None: ``FESettings(mass_scaling_dt=RIG_MASS_SCALING_DT)``.
         n_samples: samples along the stroke.
         gap: initial plate clearance below the inflated tire (m).
 
