@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(SNOWTIRE_NATIVE "Compile with -march=native (not portable: opt-in only)" OFF)
+# also from the environment: SNOWTIRE_NATIVE=1 pip install .
+if("$ENV{SNOWTIRE_NATIVE}" MATCHES "^(1|ON|on|TRUE|true|YES|yes)$")
+  set(SNOWTIRE_NATIVE ON)
+endif()
 
 # cmeel-eigen installs Eigen under <site-packages>/cmeel.prefix, which
 # find_package does not search by itself: turn every prefix entry that has
@@ -36,7 +40,7 @@ file(GLOB SNOWTIRE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cp
 add_library(snowtire_core STATIC ${SNOWTIRE_CORE_SOURCES})
 target_include_directories(snowtire_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(snowtire_core PUBLIC Eigen3::Eigen)
-target_compile_options(snowtire_core PRIVATE -O3 -Wall -Wextra)
+target_compile_options(snowtire_core PRIVATE -O3 -fno-math-errno -Wall -Wextra)
 if(SNOWTIRE_NATIVE)
   # PUBLIC: the bindings must see the same Eigen alignment (class layouts)
   target_compile_options(snowtire_core PUBLIC -march=native)

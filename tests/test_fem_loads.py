@@ -241,3 +241,20 @@ def test_bad_fe_loads_raise_clear_errors():
         fem.FESettings(hourglass_form="puso")
     with pytest.raises(ValueError, match="normal"):
         _core.FEPlaneContact(body.core, [], [0, 0, 0], [0, 0, 0], _core.WallContact())
+
+
+def test_tire_flags_drucker_unstable_bead_rubber():
+    """Table 2's bead rubber is Drucker-unstable in uniaxial loading: building
+    the tire warns, and the report finds elements once they are stretched
+    into an unstable interval (here a uniform stretch of 1.12 along y)."""
+    from snowtire.tire import TIRE_175_65R14, FETire, build_tire_mesh
+    mesh = build_tire_mesh(TIRE_175_65R14, resolution=0.5)
+    with pytest.warns(UserWarning, match="bead_rubber"):
+        tire = FETire(mesh)
+    rep = tire.drucker_report()
+    assert list(rep) == ["bead_rubber"] and rep["bead_rubber"][0] == 0
+    lam = tire.principal_stretches()
+    assert np.allclose(lam, 1.0, atol=1e-9)
+    tire.core.x[:, 1] *= 1.12
+    count, total = tire.drucker_report()["bead_rubber"]
+    assert count == total > 0

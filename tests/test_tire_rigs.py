@@ -66,7 +66,7 @@ def test_rig_is_quasi_static_and_balances_energy(radial_220):
     stored = e["internal"] + e["hourglass"] + e["damping"] + e["kinetic"]
     assert stored[-1] == pytest.approx(e["external_work"][-1], rel=0.05)
     # assumed-strain hourglass energy is the layers' bending energy, not a
-    # spurious mode; measured 13 % (default mesh) to 20 % (this mesh) at the
+    # spurious mode; measured 14.5 % (default mesh) to 18 % (this mesh) at the
     # rated load, see docs/theory.md
     at_rated = np.interp(RATED_FORCE, r.force, e["hourglass"] / e["internal"])
     assert at_rated < 0.25

@@ -11,10 +11,12 @@ prescribed at zero velocity until changed.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .._validate import InputError, non_negative
-from ..fem import FEBody, FESettings, materials_for_mesh
+from ..fem import FEBody, FESettings, YeohMaterial, drucker_unstable, materials_for_mesh
 from .mesh import TireMesh, face_normals
 
 #: plate/road friction against the tire: paper section 4.1 (tire-road
@@ -55,6 +57,21 @@ class FETire:
         r = np.hypot(mesh.nodes[outer, 0], mesh.nodes[outer, 2])
         crown = (np.abs(y) <= 0.1 * mesh.construction.tread_width) & (r >= r.max() - 0.003)
         self.crown_nodes = outer[crown]
+        # Drucker stability of the compounds in use (Table 2's bead rubber
+        # fails in uniaxial 0.867-0.906 and 1.104-1.143): warn once here and
+        # let ``drucker_report`` say whether any element got there
+        self.unstable_ranges = {}
+        for k, m in enumerate(self.materials):
+            if isinstance(m, YeohMaterial):
+                bad = drucker_unstable(m, "uniaxial", (0.5, 2.0))
+                if bad:
+                    self.unstable_ranges[k] = bad
+        if self.unstable_ranges:
+            names = ", ".join(f"{self.materials[k].name} {np.round(v, 3).tolist()}"
+                              for k, v in self.unstable_ranges.items())
+            warnings.warn(f"Drucker-unstable Yeoh compounds in uniaxial stretch: {names}; "
+                          "check FETire.drucker_report() after loading (docs/theory.md §23.5)",
+                          stacklevel=2)
 
     @property
     def core(self):
@@ -75,6 +92,30 @@ class FETire:
         """Mean radius (m) of the crown nodes (outer surface at the centre plane)."""
         x = self.core.x[self.crown_nodes]
         return float(np.hypot(x[:, 0], x[:, 2]).mean())
+
+    def principal_stretches(self, elements=None) -> np.ndarray:
+        """(E, 3) principal stretches (ascending) of the elements' centre
+        deformation gradient F = (sum x_a dN_a/dxi) (sum X_a dN_a/dxi)^-1."""
+        hexes = self.mesh.hexes if elements is None else self.mesh.hexes[elements]
+        dn = 0.125 * np.array([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
+                               [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], dtype=float)
+        jx = np.einsum("eai,aj->eij", self.core.x[hexes], dn)
+        jX = np.einsum("eai,aj->eij", self.core.x0[hexes], dn)
+        F = jx @ np.linalg.inv(jX)
+        return np.sqrt(np.linalg.eigvalsh(np.transpose(F, (0, 2, 1)) @ F))
+
+    def drucker_report(self) -> dict:
+        """Elements of Drucker-unstable compounds whose principal stretches lie
+        in an unstable uniaxial interval now: {material name: (count, total)}."""
+        out = {}
+        for k, ranges in self.unstable_ranges.items():
+            elems = np.nonzero(self.material_index == k)[0]
+            lam = self.principal_stretches(elems)
+            hit = np.zeros(len(elems), dtype=bool)
+            for a, b in ranges:
+                hit |= np.any((lam >= a) & (lam <= b), axis=1)
+            out[self.materials[k].name] = (int(hit.sum()), int(len(elems)))
+        return out
 
     def outer_node_area(self) -> np.ndarray:
         """(N,) tributary outer-surface area per node (m^2, current geometry):

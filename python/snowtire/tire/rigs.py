@@ -25,6 +25,7 @@ All outputs are SI: m, N, Pa, s, J.
 from __future__ import annotations
 
 import time as _time
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -59,7 +60,8 @@ class RigResult:
         external_work).
     info: scalars: pressure (Pa), free and inflated crown radius (m), radius
         growth (-), wall_time (s), steps, dt (s), added_mass (kg), mass (kg),
-        elements.
+        elements; drucker_unstable_elements: {compound: (elements in an
+        unstable stretch range at the end, elements of the compound)}.
     """
 
     displacement: np.ndarray
@@ -99,7 +101,9 @@ def _tire(mesh, settings: FESettings | None, damping: float) -> FETire:
         raise InputError(f"mesh must be a TireMesh, got {type(mesh).__name__}")
     s = settings or FESettings(mass_scaling_dt=RIG_MASS_SCALING_DT)
     s = replace(s, mass_damping=damping)
-    return FETire(mesh, s)
+    with warnings.catch_warnings():   # the rig reports it in info instead
+        warnings.simplefilter("ignore")
+        return FETire(mesh, s)
 
 
 def _inflate(tire: FETire, stepper, pressure: float, ramp: float, settle: float) -> dict:
@@ -193,6 +197,7 @@ def radial_stiffness(mesh: TireMesh, pressure: float = 220e3, deflection: float 
     rec = _Recorder(tire, plate, 2, z_low)
     _drive(stepper, rec, (deflection + gap) / speed, n_samples)
     info.update(_run_info(tire, stepper, t_wall))
+    info["drucker_unstable_elements"] = tire.drucker_report()
     res = rec.result(info)
     keep = res.displacement >= 0.0
     return RigResult(res.displacement[keep], res.force[keep], res.plate_force[keep],
@@ -235,6 +240,7 @@ def lateral_stiffness(mesh: TireMesh, pressure: float = 220e3, preload_deflectio
     plate.velocity = [0.0, speed, 0.0]
     _drive(stepper, rec, travel / speed, n_samples)
     info.update(_run_info(tire, stepper, t_wall))
+    info["drucker_unstable_elements"] = tire.drucker_report()
     return rec.result(info)
 
 
