@@ -94,11 +94,17 @@ def test_block_on_incline_friction(mu, slides):
 def test_ctrl_c_interrupts_and_leaves_a_consistent_state():
     sim = small_sim(n_side=10, gravity=(0, 0, -9.81))
     sim.add_plane((0, 0, 0), (0, 0, 1))
+    # a shell that starts us in the background ignores SIGINT; Ctrl-C at a
+    # terminal uses Python's default handler, so install it for the test
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        sim.advance(1000.0)
-    timer.join()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.advance(1000.0)
+    finally:
+        timer.join()
+        signal.signal(signal.SIGINT, previous)
     assert 0 < sim.time < 1000.0
     assert np.all(np.isfinite(sim.snow.positions))
     t = sim.time
