@@ -125,3 +125,15 @@ def test_default_mesh_stiffness_and_rate_independence(default_mesh):
 def test_free_radius_growth_in_band(default_mesh):
     r = radial_stiffness(default_mesh, 220e3, deflection=0.001, speed=0.2, n_samples=2)
     assert 0.001 <= r.info["radius_growth"] <= 0.02
+
+
+def test_cli_rig_writes_curve_with_units(tmp_path, capsys):
+    """``snowtire rig`` (short stroke): the curve file has a units header and
+    a loading curve that starts at contact."""
+    from snowtire.__main__ import main
+    assert main(["rig", "--out", str(tmp_path), "--deflection", "0.003"]) == 0
+    text = (tmp_path / "radial_stiffness.csv").read_text().splitlines()
+    assert text[0] == "deflection_m,force_N,contact_area_m2,mean_pressure_Pa"
+    data = np.loadtxt(tmp_path / "radial_stiffness.csv", delimiter=",", skiprows=1)
+    assert np.all(np.isfinite(data)) and data[-1, 1] > 100.0 and data[:, 0].min() >= 0.0
+    assert "curve:" in capsys.readouterr().out

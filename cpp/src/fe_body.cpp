@@ -225,10 +225,14 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
 }
 
 double FEBody::stable_dt() const {
-  double dt = std::numeric_limits<double>::infinity();
-#pragma omp parallel for reduction(min : dt) if (ne_ >= kParallelMin)
-  for (std::size_t e = 0; e < ne_; ++e) dt = std::min(dt, dt_now_[e]);
-  return dt * params.dt_safety;
+  // the minimum is refreshed inside evaluate() (one parallel region less per
+  // step: barriers are what two threads pay for on a busy machine)
+  if (!(dt_min_ > 0.0)) {
+    double dt = std::numeric_limits<double>::infinity();
+    for (std::size_t e = 0; e < ne_; ++e) dt = std::min(dt, dt_now_[e]);
+    dt_min_ = dt;
+  }
+  return dt_min_ * params.dt_safety;
 }
 
 void FEBody::set_prescribed(const std::vector<int64_t>& nodes, const std::vector<double>& vel,
@@ -266,7 +270,12 @@ void FEBody::evaluate() {
   double eint = 0.0, ehg = 0.0;
   long long bad = -1;
   double badJ = 0.0;
-#pragma omp parallel for reduction(+ : eint, ehg) schedule(static) if (ne_ >= kParallelMin)
+  double dtmin = std::numeric_limits<double>::infinity();
+  apply_pressure();  // depends on x only; before the region so one region does the rest
+  const auto& gr = params.gravity;
+#pragma omp parallel if (ne_ >= kParallelMin)
+  {
+#pragma omp for reduction(+ : eint, ehg) reduction(min : dtmin) schedule(static)
   for (std::size_t e = 0; e < ne_; ++e) {
     const int64_t* h = &hex_[8 * e];
     const double* G = &g_[24 * e];
@@ -356,17 +365,10 @@ void FEBody::evaluate() {
       const double smin = std::sqrt(std::max(es.eigenvalues().minCoeff(), 0.0));
       dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(mt->wave_speed_sq_ratio(F));
     }
+    dtmin = std::min(dtmin, dt_now_[e]);
   }
-  if (bad >= 0) {
-    std::ostringstream os;
-    os << "FE element " << bad << " inverted (J = " << badJ << ") at t = " << time_ << " s";
-    throw solver::DivergenceError(os.str());
-  }
-  e_int_ = eint;
-  e_hg_ = ehg;
-  apply_pressure();
-  const auto& gr = params.gravity;
-#pragma omp parallel for schedule(static) if (ne_ >= kParallelMin)
+  // (implicit barrier: every element force is written before the gather)
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n_; ++i) {
     double s[3] = {0.0, 0.0, 0.0};
     for (int64_t k = node_elem_start_[i]; k < node_elem_start_[i + 1]; ++k) {
@@ -379,6 +381,15 @@ void FEBody::evaluate() {
       f[3 * i + c] = s[c] + f_ext[3 * i + c] + f_load_[3 * i + c] + mass[i] * gr[c];
     }
   }
+  }  // omp parallel
+  if (bad >= 0) {
+    std::ostringstream os;
+    os << "FE element " << bad << " inverted (J = " << badJ << ") at t = " << time_ << " s";
+    throw solver::DivergenceError(os.str());
+  }
+  e_int_ = eint;
+  e_hg_ = ehg;
+  dt_min_ = dtmin;
   evaluated_ = true;
 }
 

@@ -4,6 +4,8 @@ prints plate pressure and sinkage, and writes results (HDF5 history with
 units and config, ParaView particle series).
 
 Until the tire and contact exist this is the package's main job.
+``snowtire rig`` runs the radial stiffness rig of the 175/65R14 (paper
+Fig. 5) and writes the force-deflection curve.
 """
 from __future__ import annotations
 
@@ -82,6 +84,40 @@ def demo(out: Path, spacing: float = 0.01, duration: float = 0.06, speed: float 
     return result
 
 
+def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
+        deflection: float = 0.022, speed: float = 0.2) -> dict:
+    """Radial stiffness rig of the 175/65R14 (paper Fig. 5): prints the secant
+    stiffness at the rated load and writes the curve to ``out/radial_stiffness.csv``
+    (deflection m, force N, contact area m^2, mean pressure Pa).
+
+    Args: resolution (mesh refinement; 0.5 = 2,170 hexes, ~30 s on 2 cores),
+    pressure (Pa), deflection (m), speed (m/s).  Returns the summary dict.
+    """
+    import numpy as np
+
+    from .tire import TIRE_175_65R14, build_tire_mesh
+    from .tire.rigs import radial_stiffness
+
+    mesh = build_tire_mesh(TIRE_175_65R14, resolution=resolution)
+    r = radial_stiffness(mesh, pressure, deflection=deflection, speed=speed)
+    rated = TIRE_175_65R14.rated_load * 9.81
+    summary = {"elements": mesh.n_elements, "pressure_Pa": pressure,
+               "rated_load_N": rated, "wall_time_s": r.info["wall_time"],
+               "radius_growth": r.info["radius_growth"]}
+    if r.force.max() >= rated:
+        summary["secant_stiffness_N_per_mm"] = rated / np.interp(rated, r.force,
+                                                                 r.displacement) / 1e3
+        summary["mean_contact_pressure_kPa"] = np.interp(rated, r.force, r.mean_pressure) / 1e3
+    out.mkdir(parents=True, exist_ok=True)
+    np.savetxt(out / "radial_stiffness.csv",
+               np.c_[r.displacement, r.force, r.contact_area, r.mean_pressure], delimiter=",",
+               header="deflection_m,force_N,contact_area_m2,mean_pressure_Pa", comments="")
+    for k, v in summary.items():
+        print(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}")
+    print(f"curve: {out / 'radial_stiffness.csv'}")
+    return summary
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="snowtire", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd")
@@ -89,7 +125,16 @@ def main(argv=None) -> int:
     d.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     d.add_argument("--spacing", type=float, default=0.01, help="particle spacing (m)")
     d.add_argument("--duration", type=float, default=0.06, help="simulated time (s)")
+    r = sub.add_parser("rig", help="radial stiffness rig of the 175/65R14 (paper Fig. 5)")
+    r.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    r.add_argument("--resolution", type=float, default=0.5, help="mesh refinement (1 = default)")
+    r.add_argument("--pressure", type=float, default=220e3, help="inflation pressure (Pa)")
+    r.add_argument("--deflection", type=float, default=0.022, help="plate travel (m)")
+    r.add_argument("--speed", type=float, default=0.2, help="plate speed (m/s)")
     args = p.parse_args(argv)
+    if args.cmd == "rig":
+        rig(args.out, args.resolution, args.pressure, args.deflection, args.speed)
+        return 0
     if args.cmd in (None, "demo"):
         out = getattr(args, "out", Path("results"))
         demo(out, getattr(args, "spacing", 0.01), getattr(args, "duration", 0.06))

@@ -166,6 +166,7 @@ class FEBody : public solver::Body {
   double time_ = 0.0;
   bool evaluated_ = false;
   long long eval_count_ = 0;
+  mutable double dt_min_ = 0.0;  // min of dt_now_ (0 = not yet known)
 };
 
 }  // namespace snowtire::fem
