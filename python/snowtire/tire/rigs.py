@@ -125,6 +125,24 @@ def _plate_under(tire: FETire, stepper, gap: float, mu_static: float, mu_kinetic
     return plate, z_low
 
 
+def _inflated_on_plate(mesh, settings, damping, pressure, inflation_time, settle_time, gap,
+                       mu_static, mu_kinetic):
+    """Tire inflated with the rim fixed and a plate ``gap`` below it, at rest:
+    (tire, stepper, info, plate, lowest tread z)."""
+    tire = _tire(mesh, settings, damping)
+    stepper = _core.Stepper()
+    stepper.add_body(tire.core)
+    info = _inflate(tire, stepper, pressure, inflation_time, settle_time)
+    plate, z_low = _plate_under(tire, stepper, gap, mu_static, mu_kinetic)
+    return tire, stepper, info, plate, z_low
+
+
+def _finish(tire, stepper, info, t_wall) -> dict:
+    info.update(_run_info(tire, stepper, t_wall))
+    info["drucker_unstable_elements"] = tire.drucker_report()
+    return info
+
+
 class _Recorder:
     def __init__(self, tire: FETire, plate, axis: int, origin):
         self.tire, self.plate, self.axis, self.origin = tire, plate, axis, origin
@@ -188,17 +206,13 @@ def radial_stiffness(mesh: TireMesh, pressure: float = 220e3, deflection: float 
     positive("speed", speed, "m/s")
     non_negative("gap", gap, "m")
     t_wall = _time.perf_counter()
-    tire = _tire(mesh, settings, damping)
-    stepper = _core.Stepper()
-    stepper.add_body(tire.core)
-    info = _inflate(tire, stepper, pressure, inflation_time, settle_time)
-    plate, z_low = _plate_under(tire, stepper, gap, mu_static, mu_kinetic)
+    tire, stepper, info, plate, z_low = _inflated_on_plate(
+        mesh, settings, damping, pressure, inflation_time, settle_time, gap, mu_static,
+        mu_kinetic)
     plate.velocity = [0.0, 0.0, speed]
     rec = _Recorder(tire, plate, 2, z_low)
     _drive(stepper, rec, (deflection + gap) / speed, n_samples)
-    info.update(_run_info(tire, stepper, t_wall))
-    info["drucker_unstable_elements"] = tire.drucker_report()
-    res = rec.result(info)
+    res = rec.result(_finish(tire, stepper, info, t_wall))
     keep = res.displacement >= 0.0
     return RigResult(res.displacement[keep], res.force[keep], res.plate_force[keep],
                      res.vertical_force[keep], res.time[keep], res.contact_area[keep],
@@ -225,11 +239,9 @@ def lateral_stiffness(mesh: TireMesh, pressure: float = 220e3, preload_deflectio
     positive("speed", speed, "m/s")
     positive("vertical_speed", vertical_speed, "m/s")
     t_wall = _time.perf_counter()
-    tire = _tire(mesh, settings, damping)
-    stepper = _core.Stepper()
-    stepper.add_body(tire.core)
-    info = _inflate(tire, stepper, pressure, inflation_time, settle_time)
-    plate, _ = _plate_under(tire, stepper, gap, mu_static, mu_kinetic)
+    tire, stepper, info, plate, _ = _inflated_on_plate(
+        mesh, settings, damping, pressure, inflation_time, settle_time, gap, mu_static,
+        mu_kinetic)
     plate.velocity = [0.0, 0.0, vertical_speed]
     stepper.advance(2**62, stepper.time + (preload_deflection + gap) / vertical_speed)
     plate.velocity = [0.0, 0.0, 0.0]
@@ -239,9 +251,7 @@ def lateral_stiffness(mesh: TireMesh, pressure: float = 220e3, preload_deflectio
     rec.sample(stepper.time)
     plate.velocity = [0.0, speed, 0.0]
     _drive(stepper, rec, travel / speed, n_samples)
-    info.update(_run_info(tire, stepper, t_wall))
-    info["drucker_unstable_elements"] = tire.drucker_report()
-    return rec.result(info)
+    return rec.result(_finish(tire, stepper, info, t_wall))
 
 
 def _run_info(tire: FETire, stepper, t_wall) -> dict:
