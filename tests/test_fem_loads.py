@@ -241,6 +241,8 @@ def test_bad_fe_loads_raise_clear_errors():
         fem.FESettings(hourglass_form="puso")
     with pytest.raises(ValueError, match="normal"):
         _core.FEPlaneContact(body.core, [], [0, 0, 0], [0, 0, 0], _core.WallContact())
+    with pytest.raises(InputError, match="no preset for mesh material 'rubber_x'"):
+        fem.materials_for_mesh(["tread_rubber", "rubber_x"])
 
 
 def test_tire_flags_drucker_unstable_bead_rubber():
@@ -258,3 +260,14 @@ def test_tire_flags_drucker_unstable_bead_rubber():
     tire.core.x[:, 1] *= 1.12
     count, total = tire.drucker_report()["bead_rubber"]
     assert count == total > 0
+
+
+def test_cord_mass_counted_once():
+    """Cords are their own Table 3 layers, so the rubber around them takes the
+    plain-compound density instead of Table 2's cord-inclusive 7530 / 3850."""
+    idx, mats = fem.materials_for_mesh(["belt_rubber", "carcass_rubber", "belt_layer"])
+    assert [m.density for m in mats] == [fem.SKIM_RUBBER_DENSITY, fem.SKIM_RUBBER_DENSITY, 4990.0]
+    _, homog = fem.materials_for_mesh(["belt_rubber", "carcass_rubber"], homogenised_density=True)
+    assert [m.density for m in homog] == [7530.0, 3850.0]
+    plain = [fem.YEOH_TABLE2[n][0] for n in fem.YEOH_TABLE2 if n not in fem.HOMOGENISED]
+    assert fem.SKIM_RUBBER_DENSITY == pytest.approx(np.mean(plain))
