@@ -121,8 +121,8 @@ def test_default_mesh_stiffness_and_rate_independence(default_mesh):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="free radius growth at the crown centre measured 0.022 % "
-                   "(default mesh), below B5's 0.1-2 %: the belt plies share nodes and cannot "
-                   "scissor (growth scales with the cord modulus), docs/theory.md section 23.6")
+                   "(default mesh), below B5's 0.1-2 %: the belt is fibre-locked (growth scales "
+                   "with the cord modulus), cause open, docs/theory.md section 23.6")
 def test_free_radius_growth_in_band(default_mesh):
     r = radial_stiffness(default_mesh, 220e3, deflection=0.001, speed=0.2, n_samples=2)
     assert 0.001 <= r.info["radius_growth"] <= 0.02
