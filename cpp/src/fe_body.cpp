@@ -59,6 +59,9 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
   f_load_.assign(3 * n_, 0.0);
   is_rigid_.assign(n_, 0);
   mass_scale.assign(ne_, 1.0);
+  kind_.assign(ne_, 0);
+  Cg_.assign(36 * ne_, 0.0);
+  for (const auto& m : mats_) yeoh_.push_back(dynamic_cast<const Yeoh*>(m.get()));
   if (!(params.mass_scaling_dt >= 0.0)) throw std::invalid_argument("mass_scaling_dt must be >= 0");
   if (!(params.mass_damping >= 0.0)) throw std::invalid_argument("mass_damping must be >= 0");
   vfix_.assign(3 * n_, 0.0);
@@ -124,6 +127,14 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
     const double rho = mt->density();
     const double sumg2 = G.squaredNorm();
     const Mat3 Q = fibre_frame(Vec3(fibre[3 * e], fibre[3 * e + 1], fibre[3 * e + 2]));
+    if (dynamic_cast<const Yeoh*>(mt.get())) {
+      kind_[e] = 1;
+    } else if (dynamic_cast<const Orthotropic*>(mt.get())) {
+      kind_[e] = 2;
+      const Mat6 Cgl = mt->small_strain_stiffness(Q);
+      for (int r = 0; r < 6; ++r)
+        for (int cc = 0; cc < 6; ++cc) Cg_[36 * e + 6 * r + cc] = Cgl(r, cc);
+    }
     double khg_max = 0.0;
     if (as_form) {
       // reference tangents at the centre: half-lengths a_j and the frame A
@@ -297,13 +308,35 @@ void FEBody::evaluate() {
       for (int k = 0; k < 24; ++k) fo[k] = 0.0;
       continue;
     }
-    Mat3 Q;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Q(r, c) = Q_[9 * e + 3 * r + c];
     const auto& mt = mats_[mat_[e]];
+    const Mat3 Finv = F.inverse();
     Mat3 P;
     double W;
-    mt->piola(F, Q, P, W);
+    if (kind_[e] == 1) {
+      yeoh_[mat_[e]]->piola_known(F, J, Finv, P, W);
+    } else if (kind_[e] == 2) {
+      // SVK with the global-frame stiffness: S = Cg : E, P = F S
+      const Mat3 Eg = 0.5 * (F.transpose() * F - Mat3::Identity());
+      const double ev[6] = {Eg(0, 0), Eg(1, 1), Eg(2, 2), 2.0 * Eg(0, 1), 2.0 * Eg(1, 2),
+                            2.0 * Eg(2, 0)};
+      const double* Cg = &Cg_[36 * e];
+      double sv[6];
+      for (int r = 0; r < 6; ++r) {
+        double a = 0.0;
+        for (int cc = 0; cc < 6; ++cc) a += Cg[6 * r + cc] * ev[cc];
+        sv[r] = a;
+      }
+      W = 0.5 * (ev[0] * sv[0] + ev[1] * sv[1] + ev[2] * sv[2] + ev[3] * sv[3] + ev[4] * sv[4] +
+                 ev[5] * sv[5]);
+      Mat3 S;
+      S << sv[0], sv[3], sv[5], sv[3], sv[1], sv[4], sv[5], sv[4], sv[2];
+      P = F * S;
+    } else {
+      Mat3 Q;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) Q(r, c) = Q_[9 * e + 3 * r + c];
+      mt->piola(F, Q, P, W);
+    }
     const double V0 = volume0[e];
     element_energy[e] = V0 * W;
     eint += V0 * W;
@@ -322,7 +355,6 @@ void FEBody::evaluate() {
       // E = 1/2 sum_a qt_a^T M_a qt_a, M_a = A diag(k_a) A^T.  The forces are
       // its exact gradient, f_I = -sum_a F^-T M_a qt_a (gamma_aI - g_I . qt_a),
       // so the form conserves energy and is objective.
-      const Mat3 Finv = F.inverse();
       const double* gm = &gamma_[32 * e];
       const double* mm0 = &A_[24 * e];
       for (int al = 0; al < 4; ++al) {

@@ -144,6 +144,11 @@ class FEBody : public solver::Body {
   std::vector<double> gamma_;  // E x 4 x 8 hourglass vectors
   std::vector<double> khg_;    // E (FB) or E x 12 (assumed strain: mode x local direction)
   std::vector<double> A_;      // E x 4 x 6 assumed-strain mode stiffness M_a = A diag(k_a) A^T
+  // fast paths of the element loop: 1 Yeoh, 2 orthotropic SVK with the
+  // stiffness rotated to the global frame once (Cg_, E x 36), 0 generic
+  std::vector<uint8_t> kind_;
+  std::vector<const Yeoh*> yeoh_;
+  std::vector<double> Cg_;
   std::vector<double> Q_;      // E x 9 fibre frames (row-major)
   std::vector<double> fe_;     // E x 24 element forces (gathered per node)
   std::vector<int64_t> node_elem_start_, node_elem_;  // CSR node -> (element*8 + local)

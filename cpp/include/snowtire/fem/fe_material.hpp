@@ -10,6 +10,7 @@
 //                nu_ab = nu_ba E_a / E_b (nu_ij = -eps_j / eps_i under sigma_i).
 #pragma once
 #include <Eigen/Dense>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -55,6 +56,18 @@ class Yeoh : public FEMaterial {
   double bulk() const { return k_; }
   // dW/dI1bar at x = I1bar - 3.
   double w1(double x) const { return c10_ + 2.0 * c20_ * x + 3.0 * c30_ * x * x; }
+  // piola() with det(F) and F^-1 already known (the element loop's fast path)
+  inline void piola_known(const Mat3& F, double J, const Mat3& Finv, Mat3& P, double& W) const {
+    const Mat3 b = F * F.transpose();
+    const double cj = std::cbrt(J);
+    const double jm23 = 1.0 / (cj * cj);
+    const double trb = b.trace();
+    const double x = jm23 * trb - 3.0;
+    W = c10_ * x + c20_ * x * x + c30_ * x * x * x + 0.5 * k_ * (J - 1.0) * (J - 1.0);
+    Mat3 tau = (2.0 * w1(x) * jm23) * b;
+    tau.diagonal().array() += k_ * J * (J - 1.0) - 2.0 * w1(x) * jm23 * trb / 3.0;
+    P = tau * Finv.transpose();
+  }
 
  private:
   double c10_, c20_, c30_, k_, rho_;
