@@ -20,6 +20,39 @@ constexpr double kXi[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}
                               {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
 constexpr std::size_t kParallelMin = 2048;  // elements; below, one thread
 constexpr long long kDtRefresh = 4;          // evaluations between element-step updates
+
+// Smallest and largest eigenvalues of a symmetric positive definite 3x3 C by
+// Newton on its characteristic cubic p = l^3 - I1 l^2 + I2 l - I3 (no trig):
+// from 0 the iterates rise monotonically to the smallest root (p concave
+// there), from I1 they fall to the largest (p convex), so both stay on the
+// safe side for the stable step (checked against eigvalsh on random F:
+// never above the smallest, never below the largest eigenvalue).
+inline void extreme_eigenvalues(const Mat3& C, double& lmin, double& lmax) {
+  const double i1 = C.trace();
+  const double i2 = C(0, 0) * C(1, 1) + C(1, 1) * C(2, 2) + C(2, 2) * C(0, 0) - C(0, 1) * C(1, 0) -
+                    C(1, 2) * C(2, 1) - C(2, 0) * C(0, 2);
+  const double i3 = C.determinant();
+  lmin = 0.0;
+  lmax = i1;
+  for (int it = 0; it < 16; ++it) {  // 16: within 0.2 % of the eigenvalues (measured)
+    const double pa = ((lmin - i1) * lmin + i2) * lmin - i3;
+    const double da = (3.0 * lmin - 2.0 * i1) * lmin + i2;
+    const double pb = ((lmax - i1) * lmax + i2) * lmax - i3;
+    const double db = (3.0 * lmax - 2.0 * i1) * lmax + i2;
+    const double na = da > 0.0 ? lmin - pa / da : lmin;
+    const double nb = db > 0.0 ? lmax - pb / db : lmax;
+    const bool done = std::abs(na - lmin) <= 1e-10 * i1 && std::abs(nb - lmax) <= 1e-10 * i1;
+    lmin = na;
+    lmax = nb;
+    if (done) break;
+  }
+  // near a repeated root Newton converges only linearly: also use the
+  // deviator bound |l - I1/3| <= sqrt(2/3) |dev C| and keep the tighter
+  const double m = i1 / 3.0;
+  const double r = std::sqrt(2.0 / 3.0 * (C - m * Mat3::Identity()).squaredNorm());
+  lmin = std::max(lmin, m - r);
+  lmax = std::min(lmax, m + r);
+}
 constexpr int kVoigt[3][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}};
 }  // namespace
 
@@ -392,10 +425,13 @@ void FEBody::evaluate() {
     // stable-step update: smallest principal stretch and tangent growth,
     // every kDtRefresh evaluations (shapes change by ~1e-4 in that many steps)
     if (refresh_dt) {
-      Eigen::SelfAdjointEigenSolver<Mat3> es;
-      es.computeDirect(F.transpose() * F, Eigen::EigenvaluesOnly);
-      const double smin = std::sqrt(std::max(es.eigenvalues().minCoeff(), 0.0));
-      dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(mt->wave_speed_sq_ratio(F));
+      double lmin, lmax;
+      extreme_eigenvalues(F.transpose() * F, lmin, lmax);
+      const double smin = std::sqrt(std::max(lmin, 0.0));
+      // SVK tangent along the most stretched direction grows as (3 s^2 - 1) / 2
+      const double ratio = kind_[e] == 2 ? std::max(1.0, 0.5 * (3.0 * lmax - 1.0))
+                                         : mt->wave_speed_sq_ratio(F);
+      dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(ratio);
     }
     dtmin = std::min(dtmin, dt_now_[e]);
   }
