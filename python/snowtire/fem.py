@@ -23,9 +23,11 @@ Materials (paper Tables 2 and 3, from its ref. [37]; SI units):
   test); every preset is checked by ``check_presets``.
 
 The body: ``FEBody`` (8-node hexahedra, VTK node order; one-point mean-strain
-integration, Flanagan-Belytschko stiffness hourglass control, lumped mass,
-central differences in the shared ``Stepper``).  cpp/include/snowtire/fem/
-fe_body.hpp documents the element and its stable-step bound.
+integration, assumed-strain hourglass control by default (Flanagan-Belytschko
+stiffness form selectable), lumped mass, central differences in the shared
+``Stepper``; follower pressure, a rigid node group, per-DOF constraints, mass
+damping and DT2MS mass scaling).  cpp/include/snowtire/fem/fe_body.hpp
+documents the element, its hourglass forms and its stable-step bound.
 """
 from __future__ import annotations
 
