@@ -73,6 +73,21 @@ def test_rig_is_quasi_static_and_balances_energy(radial_220):
     assert r.info["added_mass"] < 0.05 * r.info["mass"]
 
 
+def test_rig_record_saves_with_units(radial_220, tmp_path):
+    import h5py
+
+    from snowtire.tire.rigs import RigResult
+    path = tmp_path / "radial.h5"
+    radial_220.save(path)
+    with h5py.File(path) as f:
+        assert f["curve/force"].attrs["unit"] == "N"
+        assert f["curve/displacement"].attrs["unit"] == "m"
+        assert f["energies/internal"].attrs["unit"] == "J"
+    back = RigResult.load(path)
+    assert np.array_equal(back.force, radial_220.force)
+    assert back.info["pressure"] == radial_220.info["pressure"]
+
+
 def test_lateral_stiffness_linear_then_limited_by_friction(coarse_mesh):
     """Fig. 6 rig: after a radial preload the plate moves along the axle; the
     lateral force grows linearly with the travel while the preload holds, and

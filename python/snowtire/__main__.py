@@ -88,7 +88,8 @@ def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
         deflection: float = 0.022, speed: float = 0.2) -> dict:
     """Radial stiffness rig of the 175/65R14 (paper Fig. 5): prints the secant
     stiffness at the rated load and writes the curve to ``out/radial_stiffness.csv``
-    (deflection m, force N, contact area m^2, mean pressure Pa).
+    (deflection m, force N, contact area m^2, mean pressure Pa) and the whole
+    record to ``out/radial_stiffness.h5`` (``RigResult.save``).
 
     Args: resolution (mesh refinement; 0.5 = 2,170 hexes, ~30 s on 2 cores),
     pressure (Pa), deflection (m), speed (m/s).  Returns the summary dict.
@@ -112,9 +113,11 @@ def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
     np.savetxt(out / "radial_stiffness.csv",
                np.c_[r.displacement, r.force, r.contact_area, r.mean_pressure], delimiter=",",
                header="deflection_m,force_N,contact_area_m2,mean_pressure_Pa", comments="")
+    r.save(out / "radial_stiffness.h5")
     for k, v in summary.items():
         print(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}")
-    print(f"curve: {out / 'radial_stiffness.csv'}")
+    print(f"curve: {out / 'radial_stiffness.csv'}; full record (HDF5, units): "
+          f"{out / 'radial_stiffness.h5'}")
     return summary
 
 

@@ -24,6 +24,7 @@ All outputs are SI: m, N, Pa, s, J.
 """
 from __future__ import annotations
 
+import json
 import time as _time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -35,6 +36,10 @@ from .._validate import InputError, non_negative, positive
 from ..fem import FESettings
 from .fe_model import TIRE_ROAD_MU_KINETIC, TIRE_ROAD_MU_STATIC, FETire
 from .mesh import TireMesh
+
+#: units of the RigResult curve fields (written into every saved dataset)
+_CURVE_UNITS = {"displacement": "m", "force": "N", "plate_force": "N", "vertical_force": "N",
+                "time": "s", "contact_area": "m^2", "mean_pressure": "Pa"}
 
 #: damping during the rigs (1/s): about 0.25 x critical for the first
 #: vertical mode (~80 Hz, omega ~ 500 rad/s) -- a documented engineering choice
@@ -88,6 +93,30 @@ class RigResult:
     def force_at(self, displacement: float) -> float:
         """Force (N) interpolated at a displacement (m)."""
         return float(np.interp(displacement, self.displacement, self.force))
+
+    def save(self, path) -> None:
+        """Write the record to HDF5: /curve/<field> and /energies/<name> (1D,
+        attr ``unit``), ``info`` as JSON in the root attrs."""
+        import h5py
+
+        with h5py.File(path, "w") as f:
+            f.attrs["units_note"] = "SI units"
+            f.attrs["info"] = json.dumps(self.info, default=str)
+            for name, unit in _CURVE_UNITS.items():
+                f.create_dataset(f"curve/{name}", data=getattr(self, name)).attrs["unit"] = unit
+            for name, arr in self.energies.items():
+                f.create_dataset(f"energies/{name}", data=arr).attrs["unit"] = "J"
+
+    @classmethod
+    def load(cls, path) -> RigResult:
+        """Read a record written by ``save``."""
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            curve = {n: f[f"curve/{n}"][()] for n in _CURVE_UNITS}
+            energies = {n: d[()] for n, d in f["energies"].items()}
+            info = json.loads(f.attrs["info"])
+        return cls(energies=energies, info=info, **curve)
 
     def hourglass_ratio(self) -> float:
         """Largest hourglass / internal energy ratio while loaded."""
