@@ -36,7 +36,7 @@ def main() -> None:
     mesh = tire.build_tire_mesh(tire.TIRE_600_12,
                                 tread=tire.TreadPattern(kind=a.tread, height=a.height))
     index, mats = fem.materials_for_mesh(mesh.material, bulk_ratio=a.bulk_ratio)
-    fibre = np.where(np.linalg.norm(mesh.fibre, axis=1)[:, None] > 0, mesh.fibre, [1.0, 0, 0])
+    fibre = mesh.fibre   # zero for rubber: isotropic materials ignore it
     settings = fem.FESettings(hourglass_form=a.hourglass)
     body = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=fibre, settings=settings)
     scaled = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=fibre,

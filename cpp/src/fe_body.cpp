@@ -84,7 +84,7 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
   gamma_.assign(32 * ne_, 0.0);
   const bool as_form = params.hourglass_form == HourglassForm::AssumedStrain;
   khg_.assign(as_form ? 12 * ne_ : ne_, 0.0);
-  A_.assign(as_form ? 24 * ne_ : 0, 0.0);
+  hg_modes_.assign(as_form ? 24 * ne_ : 0, 0.0);
   Q_.assign(9 * ne_, 0.0);
   fe_.assign(24 * ne_, 0.0);
   fixed_.assign(3 * n_, 0);
@@ -209,7 +209,7 @@ FEBody::FEBody(std::vector<double> nodes, std::vector<int64_t> hexes, std::vecto
       for (int al = 0; al < 4; ++al) {
         const Vec3 kd(khg_[12 * e + 3 * al], khg_[12 * e + 3 * al + 1], khg_[12 * e + 3 * al + 2]);
         const Mat3 M = A * kd.asDiagonal() * A.transpose();
-        double* mm = &A_[24 * e + 6 * al];
+        double* mm = &hg_modes_[24 * e + 6 * al];
         mm[0] = M(0, 0); mm[1] = M(1, 1); mm[2] = M(2, 2);
         mm[3] = M(0, 1); mm[4] = M(1, 2); mm[5] = M(2, 0);
       }
@@ -348,22 +348,7 @@ void FEBody::evaluate() {
     if (kind_[e] == 1) {
       yeoh_[mat_[e]]->piola_known(F, J, Finv, P, W);
     } else if (kind_[e] == 2) {
-      // SVK with the global-frame stiffness: S = Cg : E, P = F S
-      const Mat3 Eg = 0.5 * (F.transpose() * F - Mat3::Identity());
-      const double ev[6] = {Eg(0, 0), Eg(1, 1), Eg(2, 2), 2.0 * Eg(0, 1), 2.0 * Eg(1, 2),
-                            2.0 * Eg(2, 0)};
-      const double* Cg = &Cg_[36 * e];
-      double sv[6];
-      for (int r = 0; r < 6; ++r) {
-        double a = 0.0;
-        for (int cc = 0; cc < 6; ++cc) a += Cg[6 * r + cc] * ev[cc];
-        sv[r] = a;
-      }
-      W = 0.5 * (ev[0] * sv[0] + ev[1] * sv[1] + ev[2] * sv[2] + ev[3] * sv[3] + ev[4] * sv[4] +
-                 ev[5] * sv[5]);
-      Mat3 S;
-      S << sv[0], sv[3], sv[5], sv[3], sv[1], sv[4], sv[5], sv[4], sv[2];
-      P = F * S;
+      svk_piola_global(F, &Cg_[36 * e], P, W);
     } else {
       Mat3 Q;
       for (int r = 0; r < 3; ++r)
@@ -389,7 +374,7 @@ void FEBody::evaluate() {
       // its exact gradient, f_I = -sum_a F^-T M_a qt_a (gamma_aI - g_I . qt_a),
       // so the form conserves energy and is objective.
       const double* gm = &gamma_[32 * e];
-      const double* mm0 = &A_[24 * e];
+      const double* mm0 = &hg_modes_[24 * e];
       for (int al = 0; al < 4; ++al) {
         const double* ga = gm + 8 * al;
         double q0 = 0.0, q1 = 0.0, q2 = 0.0;
@@ -428,10 +413,7 @@ void FEBody::evaluate() {
       double lmin, lmax;
       extreme_eigenvalues(F.transpose() * F, lmin, lmax);
       const double smin = std::sqrt(std::max(lmin, 0.0));
-      // SVK tangent along the most stretched direction grows as (3 s^2 - 1) / 2
-      const double ratio = kind_[e] == 2 ? std::max(1.0, 0.5 * (3.0 * lmax - 1.0))
-                                         : mt->wave_speed_sq_ratio(F);
-      dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(ratio);
+      dt_now_[e] = dt_element0[e] * std::min(1.0, smin) / std::sqrt(mt->wave_speed_sq_ratio(F, lmax));
     }
     dtmin = std::min(dtmin, dt_now_[e]);
   }
@@ -537,8 +519,9 @@ void FEBody::integrate_rigid(double dt_kick, double dt, double& wext, double& ek
   for (int d = 0; d < 6; ++d) {
     vold[d] = rigid_velocity[d];
     if (rigid_prescribed[d]) {
+      // velocity held between calls: the support takes the tire's whole load
       vnew[d] = rigid_velocity[d];
-      rigid_reaction[d] = inertia[d] * (vnew[d] - vold[d]) / dt_kick - load[d];
+      rigid_reaction[d] = -load[d];
     } else {
       vnew[d] = (vold[d] * dm + dt_kick * (load[d] + rigid_load[d]) / inertia[d]) / dp;
       rigid_reaction[d] = rigid_load[d];

@@ -93,19 +93,10 @@ Mat6 Yeoh::small_strain_stiffness(const Mat3& /*Q*/) const {
 }
 
 void Yeoh::piola(const Mat3& F, const Mat3& /*Q*/, Mat3& P, double& W) const {
-  const double J = F.determinant();
-  const Mat3 b = F * F.transpose();
-  const double jm23 = std::pow(J, -2.0 / 3.0);
-  const double i1b = jm23 * b.trace();
-  const double x = i1b - 3.0;
-  W = c10_ * x + c20_ * x * x + c30_ * x * x * x + 0.5 * k_ * (J - 1.0) * (J - 1.0);
-  // tau = J sigma = 2 W1 dev(bbar) + K J (J - 1) I;  P = tau F^-T
-  Mat3 tau = 2.0 * w1(x) * jm23 * (b - (b.trace() / 3.0) * Mat3::Identity());
-  tau.diagonal().array() += k_ * J * (J - 1.0);
-  P = tau * F.inverse().transpose();
+  piola_known(F, F.determinant(), F.inverse(), P, W);
 }
 
-double Yeoh::wave_speed_sq_ratio(const Mat3& F) const {
+double Yeoh::wave_speed_sq_ratio(const Mat3& F, double /*c_max*/) const {
   // tangent shear modulus estimate 2 (W1 + 2 x W11) at the current I1bar
   const double J = F.determinant();
   const double x = std::pow(J, -2.0 / 3.0) * (F * F.transpose()).trace() - 3.0;
@@ -159,12 +150,9 @@ void Orthotropic::piola(const Mat3& F, const Mat3& Q, Mat3& P, double& W) const 
   P = F * S;
 }
 
-double Orthotropic::wave_speed_sq_ratio(const Mat3& F) const {
+double Orthotropic::wave_speed_sq_ratio(const Mat3& /*F*/, double c_max) const {
   // SVK tangent along a stretched direction grows as (3 s^2 - 1) / 2
-  Eigen::SelfAdjointEigenSolver<Mat3> es;
-  es.computeDirect(F.transpose() * F, Eigen::EigenvaluesOnly);
-  const double s2 = es.eigenvalues().maxCoeff();
-  return std::max(1.0, 0.5 * (3.0 * s2 - 1.0));
+  return std::max(1.0, 0.5 * (3.0 * c_max - 1.0));
 }
 
 }  // namespace snowtire::fem

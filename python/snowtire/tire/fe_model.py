@@ -43,11 +43,9 @@ class FETire:
             raise InputError(f"mesh must be a TireMesh, got {type(mesh).__name__}")
         self.mesh = mesh
         self.material_index, self.materials = materials_for_mesh(mesh.material, bulk_ratio)
-        fibre = np.array(mesh.fibre, dtype=float)
-        rubber = np.linalg.norm(fibre, axis=1) == 0.0
-        fibre[rubber] = (1.0, 0.0, 0.0)  # unused by isotropic rubber
+        # rubber elements carry a zero fibre, which isotropic materials ignore
         self.body = FEBody(mesh.nodes, mesh.hexes, self.material_index, self.materials,
-                           fibre=fibre, settings=settings)
+                           fibre=mesh.fibre, settings=settings)
         self.body.set_pressure(mesh.inner_liner_faces, 0.0)
         self.body.set_rigid(mesh.rim_nodes, (0.0, 0.0, 0.0), rim_mass, rim_inertia)
         outer = mesh.node_sets["outer"]

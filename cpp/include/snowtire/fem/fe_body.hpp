@@ -143,7 +143,7 @@ class FEBody : public solver::Body {
   std::vector<double> g_;      // E x 8 x 3 reference gradients
   std::vector<double> gamma_;  // E x 4 x 8 hourglass vectors
   std::vector<double> khg_;    // E (FB) or E x 12 (assumed strain: mode x local direction)
-  std::vector<double> A_;      // E x 4 x 6 assumed-strain mode stiffness M_a = A diag(k_a) A^T
+  std::vector<double> hg_modes_;  // E x 4 x 6 assumed-strain mode stiffness M_a = A diag(k_a) A^T
   // fast paths of the element loop: 1 Yeoh, 2 orthotropic SVK with the
   // stiffness rotated to the global frame once (Cg_, E x 36), 0 generic
   std::vector<uint8_t> kind_;

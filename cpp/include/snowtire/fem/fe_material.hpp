@@ -31,8 +31,9 @@ class FEMaterial {
   // First Piola stress P (Pa) and strain energy per reference volume (J/m^3).
   virtual void piola(const Mat3& F, const Mat3& Q, Mat3& P, double& W) const = 0;
   // Factor (>= ~1) by which the squared wave speed has grown at F relative
-  // to the reference (stable-step update); 1 = unchanged.
-  virtual double wave_speed_sq_ratio(const Mat3& /*F*/) const { return 1.0; }
+  // to the reference (stable-step update); 1 = unchanged.  c_max: the
+  // largest eigenvalue of F^T F (the caller has it).
+  virtual double wave_speed_sq_ratio(const Mat3& /*F*/, double /*c_max*/) const { return 1.0; }
   // Modulus scaling the hourglass stiffness (Pa).
   virtual double hourglass_modulus() const = 0;
   virtual bool needs_fibre() const { return false; }
@@ -48,7 +49,7 @@ class Yeoh : public FEMaterial {
   double density() const override { return rho_; }
   Mat6 small_strain_stiffness(const Mat3& Q) const override;
   void piola(const Mat3& F, const Mat3& Q, Mat3& P, double& W) const override;
-  double wave_speed_sq_ratio(const Mat3& F) const override;
+  double wave_speed_sq_ratio(const Mat3& F, double c_max) const override;
   double hourglass_modulus() const override { return 2.0 * c10_; }
   double c10() const { return c10_; }
   double c20() const { return c20_; }
@@ -83,7 +84,7 @@ class Orthotropic : public FEMaterial {
   double density() const override { return rho_; }
   Mat6 small_strain_stiffness(const Mat3& Q) const override;
   void piola(const Mat3& F, const Mat3& Q, Mat3& P, double& W) const override;
-  double wave_speed_sq_ratio(const Mat3& F) const override;
+  double wave_speed_sq_ratio(const Mat3& F, double c_max) const override;
   double hourglass_modulus() const override { return gmax_; }
   bool needs_fibre() const override { return true; }
   const Mat6& local_stiffness() const { return Cloc_; }
@@ -93,6 +94,25 @@ class Orthotropic : public FEMaterial {
   Mat6 Cloc_, Sloc_;
   double rho_, gmax_;
 };
+
+// Saint Venant-Kirchhoff with a global-frame Voigt stiffness Cg (6 x 6,
+// row-major, engineering shear): S = Cg : E, P = F S, W = E : S / 2.  The FE
+// body rotates each orthotropic element's stiffness once and calls this.
+inline void svk_piola_global(const Mat3& F, const double* Cg, Mat3& P, double& W) {
+  const Mat3 E = 0.5 * (F.transpose() * F - Mat3::Identity());
+  const double ev[6] = {E(0, 0), E(1, 1), E(2, 2), 2.0 * E(0, 1), 2.0 * E(1, 2), 2.0 * E(2, 0)};
+  double sv[6];
+  W = 0.0;
+  for (int r = 0; r < 6; ++r) {
+    double a = 0.0;
+    for (int c = 0; c < 6; ++c) a += Cg[6 * r + c] * ev[c];
+    sv[r] = a;
+    W += 0.5 * ev[r] * a;
+  }
+  Mat3 S;
+  S << sv[0], sv[3], sv[5], sv[3], sv[1], sv[4], sv[5], sv[4], sv[2];
+  P = F * S;
+}
 
 // Rotate a Voigt (engineering-shear) stiffness from the frame Q (columns =
 // local axes in global coordinates) to the global frame.
