@@ -115,7 +115,7 @@ def test_symmetry_plane_bad_input():
     with pytest.raises(st.InputError, match="frictionless"):
         sim.add_container((0, 0, 0), (0.03, 0.03, 0.03), symmetry=True, friction=0.3)
     with pytest.raises(st.InputError, match="frictionless"):
-        sim.add_container((0, 0, 0), (0.03, 0.03, 0.03), symmetry=True, stiffness_scale=0.2)
+        sim.add_container((0, 0, 0), (0.03, 0.03, 0.03), symmetry=True, stiffness_scale=0.4)
     w = sim.add_symmetry_plane((0, 0, 0), (1, 0, 0), name="m")
     with pytest.raises(st.InputError, match="fixed"):
         w.velocity = (1.0, 0, 0)

@@ -2,7 +2,7 @@
 
 #include "common.hpp"
 #include "snowtire/fem/fe_body.hpp"
-#include "snowtire/fem/fe_contact.hpp"
+#include "snowtire/fem/rigid_surface.hpp"
 #include "snowtire/fem/fe_material.hpp"
 
 namespace snowtire::bind {
@@ -141,6 +141,7 @@ void bind_fem(py::module_& m) {
         return py::array_t<int64_t>(b.rigid_nodes().size(), b.rigid_nodes().data());
       })
       .def_property_readonly("rigid_mass", &FEBody::rigid_mass)
+      .def_property_readonly("has_rigid", &FEBody::has_rigid, "True when a rigid group (rim) is set.")
       .def_readwrite("rigid_prescribed", &FEBody::rigid_prescribed)
       .def_readwrite("rigid_velocity", &FEBody::rigid_velocity)
       .def_readwrite("rigid_load", &FEBody::rigid_load)
@@ -150,28 +151,30 @@ void bind_fem(py::module_& m) {
       .def_property_readonly("rigid_rotation", [](const FEBody& b) { return to_np(b.rigid_rotation); })
       .def("clear_prescribed", &FEBody::clear_prescribed);
 
-  py::class_<FEPlaneContact, solver::Interaction, std::shared_ptr<FEPlaneContact>>(m, "FEPlaneContact")
-      .def(py::init([](std::shared_ptr<FEBody> b, larr nodes, std::array<double, 3> point,
-                       std::array<double, 3> normal, solver::ContactLaw law) {
-             return std::make_shared<FEPlaneContact>(std::move(b), vec<int64_t>(nodes), point, normal, law);
+  py::class_<RigidSurface, solver::Body, std::shared_ptr<RigidSurface>>(m, "RigidSurface",
+      "Rigid surface of quads with a prescribed translation velocity (no dynamics).")
+      .def(py::init([](darr nodes, larr quads, std::string name) {
+             return std::make_shared<RigidSurface>(vec<double>(nodes), vec<int64_t>(quads), name);
            }),
-           py::arg("body"), py::arg("nodes"), py::arg("point"), py::arg("normal"), py::arg("law"))
-      .def_readwrite("velocity", &FEPlaneContact::velocity)
-      .def_readwrite("law", &FEPlaneContact::law)
-      .def_readonly("displacement", &FEPlaneContact::displacement)
-      .def_readonly("force", &FEPlaneContact::force)
-      .def_readonly("n_contacts", &FEPlaneContact::n_contacts)
-      .def_property_readonly("point", &FEPlaneContact::point)
-      .def_property_readonly("normal", &FEPlaneContact::normal)
-      .def_property_readonly("nodes", [](const FEPlaneContact& c) {
-        return py::array_t<int64_t>(c.nodes().size(), c.nodes().data());
-      })
-      .def_property_readonly("normal_force", [](const FEPlaneContact& c) {
-        return py::array_t<double>(c.normal_force.size(), c.normal_force.data());
-      })
-      .def_property_readonly("penetration", [](const FEPlaneContact& c) {
-        return py::array_t<double>(c.penetration.size(), c.penetration.data());
-      });
+           py::arg("nodes"), py::arg("quads"), py::arg("name") = "rigid")
+      .def_property("velocity", &RigidSurface::velocity, &RigidSurface::set_velocity,
+                    "Prescribed translation velocity (m/s).")
+      .def_property_readonly("n_nodes", &RigidSurface::n_nodes)
+      .def_property_readonly("x", [](py::object self) {
+        auto& b = self.cast<RigidSurface&>();
+        return view(b.x, b.n_nodes(), 3, self); }, "(N, 3) node positions (m).")
+      .def_property_readonly("x0", [](py::object self) {
+        auto& b = self.cast<RigidSurface&>();
+        return view(b.x0, b.n_nodes(), 3, self); }, "(N, 3) reference positions (m).")
+      .def_property_readonly("f", [](py::object self) {
+        auto& b = self.cast<RigidSurface&>();
+        return view(b.f, b.n_nodes(), 3, self); }, "(N, 3) contact forces on the nodes, last step (N).")
+      .def_property_readonly("quads", [](const RigidSurface& b) {
+        return py::array_t<int64_t>({static_cast<py::ssize_t>(b.quads().size() / 4), py::ssize_t(4)}, b.quads().data()); })
+      .def_readonly("force", &RigidSurface::force, "Resultant of the contact forces on it, last step (N).")
+      .def_readonly("moment", &RigidSurface::moment, "Their moment about `reference` (N m).")
+      .def_readwrite("reference", &RigidSurface::reference, "Moment reference point (m); moves with the surface.")
+      .def_readonly("displacement", &RigidSurface::displacement, "Displacement since creation (m).");
 }
 
 }  // namespace snowtire::bind

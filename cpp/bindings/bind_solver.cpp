@@ -7,26 +7,46 @@ namespace snowtire::bind {
 
 void bind_solver(py::module_& m) {
   using solver::Stepper;
-  py::register_exception<solver::DivergenceError>(m, "DivergenceError", PyExc_RuntimeError);
+  py::register_exception<DivergenceError>(m, "DivergenceError", PyExc_RuntimeError);
   py::class_<solver::Body, std::shared_ptr<solver::Body>>(m, "Body")
       .def_property_readonly("name", &solver::Body::name)
-      .def("stable_dt", &solver::Body::stable_dt, "Stable time step of this body (s).")
+      .def("stable_dt", &solver::Body::stable_dt, "Stable time step of this body (s; inf: no dynamics).")
       .def("kinetic_energy", &solver::Body::kinetic_energy, "Kinetic energy (J; J/m in 2D).");
   py::class_<solver::Interaction, std::shared_ptr<solver::Interaction>>(m, "Interaction")
       .def_property_readonly("name", &solver::Interaction::name);
+  py::class_<solver::BodyClock>(m, "BodyClock", "A body's own clock and counters.")
+      .def_readonly("time", &solver::BodyClock::time, "State time (s).")
+      .def_readonly("dt", &solver::BodyClock::dt, "Current step (s).")
+      .def_readonly("ratio", &solver::BodyClock::ratio, "Substeps per macro step.")
+      .def_readonly("forced_ratio", &solver::BodyClock::forced_ratio)
+      .def_readonly("steps", &solver::BodyClock::steps, "Steps taken.")
+      .def_readonly("seconds", &solver::BodyClock::seconds, "Wall time in its force and update stages (s).");
 
   py::class_<Stepper, std::shared_ptr<Stepper>>(m, "Stepper",
-      "The one explicit time loop: bodies compute forces, interactions add theirs, bodies integrate.")
+      "The one explicit time loop, multi-rate: each body takes an integer number of substeps per "
+      "macro step; interactions run at the rate of their finest body.")
       .def(py::init<>())
-      .def("add_body", [](Stepper& s, std::shared_ptr<solver::Body> b) { s.bodies.push_back(b); }, py::arg("body"))
-      .def("add_interaction", [](Stepper& s, std::shared_ptr<solver::Interaction> i) { s.interactions.push_back(i); }, py::arg("interaction"))
+      .def("add_body", &Stepper::add_body, py::arg("body"))
+      .def("add_interaction", &Stepper::add_interaction, py::arg("interaction"))
       .def_readwrite("time", &Stepper::time, "Simulated time (s).")
-      .def_readwrite("fixed_dt", &Stepper::fixed_dt, "Fixed time step (s); 0 uses the stable step.")
+      .def_readwrite("fixed_dt", &Stepper::fixed_dt,
+                     "Fixed macro step (s); 0 uses the stable steps.  With it, ratios are forced or 1.")
       .def_readwrite("dt_scale", &Stepper::dt_scale)
-      .def_readwrite("dt_min", &Stepper::dt_min, "Abort when the step falls below this (s); 0 = off.")
-      .def_readonly("dt_last", &Stepper::dt_last, "Last step taken (s).")
-      .def_readonly("step_count", &Stepper::step_count)
-      .def("stable_dt", &Stepper::stable_dt)
+      .def_readwrite("dt_min", &Stepper::dt_min, "Abort when a body's step falls below this (s); 0 = off.")
+      .def_readwrite("multi_rate", &Stepper::multi_rate,
+                     "True: each body at its own integer substep ratio; False: one clock at the smallest step.")
+      .def_readwrite("max_ratio", &Stepper::max_ratio, "Largest substep ratio.")
+      .def_readonly("dt_last", &Stepper::dt_last, "Last macro step (s).")
+      .def_readonly("step_count", &Stepper::step_count, "Macro steps taken.")
+      .def_property_readonly("clocks", [](const Stepper& s) { return s.clocks; }, "Per-body clocks (copies).")
+      .def_property_readonly("interaction_seconds", [](const Stepper& s) { return s.interaction_seconds; })
+      .def("set_forced_ratio", [](Stepper& s, std::size_t b, int k) {
+             if (b >= s.clocks.size()) throw py::index_error("no body " + std::to_string(b));
+             if (k < 0) throw std::invalid_argument("forced ratio must be >= 0 (0: automatic)");
+             s.clocks[b].forced_ratio = k; }, py::arg("body_index"), py::arg("ratio"),
+           "Force body b's substep ratio (0: automatic).")
+      .def("stable_dt", &Stepper::stable_dt, "The macro step the next step takes (s).")
+      .def("ratios", &Stepper::ratios, "Substep ratio of every body for the next step.")
       .def("advance",
            [](Stepper& s, long long n_steps, double t_end, long long chunk) {
              // Runs in chunks with the GIL released; between chunks checks for
@@ -47,7 +67,7 @@ void bind_solver(py::module_& m) {
              return done;
            },
            py::arg("n_steps"), py::arg("t_end"), py::arg("chunk") = 50,
-           "Advance at most n_steps steps or until time >= t_end; returns the steps taken.");
+           "Advance at most n_steps macro steps or until time >= t_end; returns the steps taken.");
 }
 
 }  // namespace snowtire::bind

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "common.hpp"
-#include "snowtire/sph/boundaries.hpp"
 #include "snowtire/sph/constitutive.hpp"
 #include "snowtire/sph/kernels.hpp"
 #include "snowtire/sph/sph_body.hpp"
@@ -163,6 +162,24 @@ void bind_sph(py::module_& m) {
       .def_property_readonly("n_interacting_pairs", &SPHBody::n_interacting_pairs,
                              "Pairs inside the kernel support at the last rate pass.")
       .def_property_readonly("n_list_rebuilds", &SPHBody::n_rebuilds)
+      .def("kinetic_energy_at_forces", &SPHBody::kinetic_energy_at_forces,
+           "Kinetic energy at the force instant t^n of the last step (v^n = v^(n-1/2) + "
+           "dt_prev/2 a^n), the instant of the energy terms below (J; J/m in 2D); 0 before "
+           "the first step.")
+      .def("stress_work", &SPHBody::stress_work,
+           "Cumulative stress work sum V sigma_mid : D dt since the start (J; J/m in 2D) = "
+           "elastic_energy() + plastic_dissipation().")
+      .def("elastic_energy", &SPHBody::elastic_energy,
+           "Change of the stored elastic strain energy since the start, stress_work() - "
+           "plastic_dissipation() (J; J/m in 2D).")
+      .def("plastic_dissipation", &SPHBody::plastic_dissipation,
+           "Cumulative plastic dissipation sum V sigma_new : de_p dt >= 0 (J; J/m in 2D).")
+      .def("viscous_dissipation", &SPHBody::viscous_dissipation,
+           "Cumulative energy removed by the Monaghan artificial viscosity, >= 0 "
+           "(J; J/m in 2D).")
+      .def("gravity_work", &SPHBody::gravity_work,
+           "Cumulative work of gravity on the free particles, sum m g . v dt "
+           "(J; J/m in 2D; either sign).")
       .def("add_symmetry_plane", &SPHBody::add_symmetry_plane, py::arg("point"), py::arg("normal"),
            "Mirror-ghost symmetry plane (free-slip wall); returns its index.")
       .def("symmetry_plane_force", [](SPHBody& b, int k) {
@@ -179,34 +196,6 @@ void bind_sph(py::module_& m) {
            "Accelerations from the current stress (call evaluate_rates first).")
       .def("find_coincident", &SPHBody::find_coincident, py::arg("tol"),
            "First pair (storage indices) closer than tol*h, or (-1, -1); call after update_neighbours().");
-
-  py::class_<WallContact>(m, "WallContact")
-      .def(py::init<>())
-      .def_readwrite("contact_distance", &WallContact::contact_distance)
-      .def_readwrite("stiffness_scale", &WallContact::stiffness_scale)
-      .def_readwrite("damping_ratio", &WallContact::damping_ratio)
-      .def_readwrite("mu_static", &WallContact::mu_static)
-      .def_readwrite("mu_kinetic", &WallContact::mu_kinetic)
-      .def_readwrite("decay", &WallContact::decay);
-  py::class_<RigidWall, solver::Interaction, std::shared_ptr<RigidWall>>(m, "RigidWall")
-      .def_readwrite("velocity", &RigidWall::velocity, "Prescribed velocity (m/s).")
-      .def_readonly("force", &RigidWall::force, "Force of the particles on the wall, last step (N; N/m in 2D).")
-      .def_readwrite("displacement", &RigidWall::displacement, "Displacement since creation (m).")
-      .def_readonly("n_contacts", &RigidWall::n_contacts)
-      .def_property("contact", [](RigidWall& w) -> WallContact& { return w.contact(); },
-                    [](RigidWall& w, const WallContact& c) { w.contact() = c; },
-                    py::return_value_policy::reference_internal,
-                    "Contact parameters (edits act on the wall).");
-  py::class_<RigidPlane, RigidWall, std::shared_ptr<RigidPlane>>(m, "RigidPlane")
-      .def(py::init<std::shared_ptr<SPHBody>, std::array<double, 3>, std::array<double, 3>, WallContact>(),
-           py::arg("body"), py::arg("point"), py::arg("normal"), py::arg("contact"))
-      .def_property_readonly("point", &RigidPlane::point)
-      .def_property_readonly("normal", &RigidPlane::normal);
-  py::class_<RigidBox, RigidWall, std::shared_ptr<RigidBox>>(m, "RigidBox")
-      .def(py::init<std::shared_ptr<SPHBody>, std::array<double, 3>, std::array<double, 3>, WallContact>(),
-           py::arg("body"), py::arg("lower"), py::arg("upper"), py::arg("contact"))
-      .def_property_readonly("lower", &RigidBox::lower)
-      .def_property_readonly("upper", &RigidBox::upper);
 }
 
 }  // namespace snowtire::bind

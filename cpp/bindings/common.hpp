@@ -24,5 +24,6 @@ void bind_sph(py::module_& m);
 void bind_solver(py::module_& m);
 void bind_material_point(py::module_& m);
 void bind_fem(py::module_& m);
+void bind_contact(py::module_& m);
 
 }  // namespace snowtire::bind

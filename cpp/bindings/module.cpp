@@ -24,4 +24,5 @@ PYBIND11_MODULE(_core, m) {
   snowtire::bind::bind_sph(m);
   snowtire::bind::bind_material_point(m);
   snowtire::bind::bind_fem(m);
+  snowtire::bind::bind_contact(m);
 }

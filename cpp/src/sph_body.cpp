@@ -73,9 +73,13 @@ SPHBody::SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams pa
   }
   Kmat_.resize(models_.size());
   Gmat_.resize(models_.size());
+  inv_2G_.resize(models_.size());
+  inv_3K_.resize(models_.size());
   for (std::size_t m = 0; m < models_.size(); ++m) {
     Kmat_[m] = models_[m]->bulk_modulus();
     Gmat_[m] = models_[m]->shear_modulus();
+    inv_2G_[m] = 0.5 / Gmat_[m];
+    inv_3K_[m] = 1.0 / (3.0 * Kmat_[m]);
   }
   double w, dw;
   kernel_shape(prm_.kernel, prm_.as_q_spacing, w, dw);
@@ -529,19 +533,57 @@ void SPHBody::rate_pass() {
 void SPHBody::constitutive_update(double dt) {
   const std::size_t n = p_.n;
   const int nint = p_.n_internal;
-#pragma omp parallel for schedule(static) if (p_.n >= kParallelMin)
+  // Energy terms of the step (see sph_body.hpp):
+  //   stress work  V sigma_mid : d,  sigma_mid = (sigma_rot + sigma_new) / 2, with
+  //     sigma_rot the old stress after the Jaumann rotation (the rotation does
+  //     no work) and V = 2 m / (rho_old + rho_new): trapezoidal, second order;
+  //   plastic dissipation  V sigma_new : de_p,  de_p = d - C^-1 (sigma_new - sigma_rot)
+  //     = C^-1 (sigma_trial - sigma_new), C the model's isotropic elastic
+  //     moduli (K, G).  Zero on elastic steps (not evaluated), and >= 0 for the
+  //     Drucker-Prager return: sigma_new : de_p = dl (sqrt(J2) + alpha_psi I1)
+  //     on the cone, >= 0 for alpha_psi <= alpha, c >= 0; p_apex tr(de_p) >= 0
+  //     at the apex.  Round-off-sized negatives are clipped to 0.
+  double wint = 0.0, wp = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : wint, wp) if (p_.n >= kParallelMin)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
     const double* L = &p_.L[9 * i];
+    const double rho_old = p_.rho[i];
     p_.rho[i] += dt * p_.drho[i];
     double* s = &p_.sigma[6 * i];
     jaumann_rotate(s, L, dt);
+    const double sr[6] = {s[0], s[1], s[2], s[3], s[4], s[5]};
     double d[6];
     sym_part(L, d);
     for (double& c : d) c *= dt;
     UpdateContext ctx{dt, p_.rho[i]};
-    const auto& mdl = models_[p_.material[i]];
-    mdl->update(s, d, nint > 0 ? &p_.internal[i * nint] : nullptr, p_.eps_p[i], ctx);
+    const int mt = p_.material[i];
+    const auto& mdl = models_[mt];
+    const bool plastic =
+        mdl->update(s, d, nint > 0 ? &p_.internal[i * nint] : nullptr, p_.eps_p[i], ctx);
+    const double vol = 2.0 * p_.mass[i] / (rho_old + p_.rho[i]);
+    double sd = 0.0;   // (sigma_rot + sigma_new) : d  (tensor shear: counted twice)
+    for (int c = 0; c < 3; ++c) sd += (sr[c] + s[c]) * d[c] + 2.0 * (sr[c + 3] + s[c + 3]) * d[c + 3];
+    wint += 0.5 * vol * sd;
+    if (plastic) {
+      const double iG2 = inv_2G_[mt], i3K = inv_3K_[mt];
+      const double ds[6] = {s[0] - sr[0], s[1] - sr[1], s[2] - sr[2],
+                            s[3] - sr[3], s[4] - sr[4], s[5] - sr[5]};
+      // C^-1 ds = dev(ds) / (2G) + tr(ds) / (9K) I
+      const double dm = (ds[XX] + ds[YY] + ds[ZZ]) * (1.0 / 3.0);
+      const double vpart = dm * i3K;
+      double w = 0.0, ref = 0.0;
+      for (int c = 0; c < 6; ++c) {
+        const double de_el = c < 3 ? (ds[c] - dm) * iG2 + vpart : ds[c] * iG2;
+        const double f = c < 3 ? 1.0 : 2.0;
+        w += f * s[c] * (d[c] - de_el);
+        ref += f * std::abs(s[c]) * (std::abs(d[c]) + std::abs(de_el) + std::abs(s[c]) * iG2);
+      }
+      if (w < 0.0 && w > -1e-12 * ref) w = 0.0;   // round-off of d - C^-1 ds
+      wp += vol * w;
+    }
   }
+  w_int_ += wint;
+  w_plastic_ += wp;
 }
 
 void SPHBody::smoothing_length_update(double dt) {
@@ -624,11 +666,14 @@ void SPHBody::force_pass() {
   const double as_n = prm_.as_n, inv_wsp = 1.0 / w_spacing_;
   constexpr KernelType kt = static_cast<KernelType>(KT);
   // T . grad_i W of one pair (stress, viscosity and artificial stress terms):
-  // i is a particle, j a particle or a ghost
+  // i is a particle, j a particle or a ghost.  q: Pi F (v_ij . x_ij) >= 0 (Pi >= 0,
+  // F = dW/dr / r <= 0, v_ij . x_ij < 0), so that m_i m_j q is the power the
+  // viscosity removes from the pair (its forces m_i m_j (-Pi grad_i W) on i and
+  // the opposite on j, dotted with v_i and v_j).
   auto pair_force = [&](const double* si, const double* sj, double rhoi, double rhoj, double hi,
                         double hj, double ci, double cj, const double* Ri, const double* Rj,
                         double dx0, double dx1, double dx2, double v0, double v1, double v2,
-                        double F, double f[3]) {
+                        double F, double f[3], double& q) {
     const double g0 = F * dx0, g1 = F * dx1, g2 = F * dx2;
     // T: symmetric (Txy = Tyx ...) in the standard form; general 3x3 when corrected
     double Txx, Tyy, Txy, Tyx, Tzz = 0, Tyz = 0, Tzy = 0, Tzx = 0, Txz = 0;
@@ -655,6 +700,9 @@ void SPHBody::force_pass() {
       const double mu = hij * vr / (r2 + 0.01 * hij * hij);
       const double Pi = (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) / (0.5 * (rhoi + rhoj));
       Txx -= Pi; Tyy -= Pi; Tzz -= Pi;
+      q = Pi * F * vr;
+    } else {
+      q = 0.0;
     }
     if constexpr (ART) {
       const double r = std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
@@ -674,7 +722,11 @@ void SPHBody::force_pass() {
     f[1] = Tyx * g0 + Tyy * g1 + Tyz * g2;
     f[2] = DIM == 3 ? Tzx * g0 + Tzy * g1 + Tzz * g2 : 0.0;
   };
+  // viscous dissipation rate: one partial sum per pair block, added up in
+  // block order (deterministic, whatever the thread schedule)
+  blk_visc_.assign(pairs_.blocks.size(), 0.0);
   for_each_block_coloured([&](PairList::Block& blk) {
+    double qb = 0.0;
     for (std::size_t k = 0; k < blk.i.size(); ++k) {
       const int32_t i = blk.i[k];
       const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
@@ -682,25 +734,31 @@ void SPHBody::force_pass() {
       const double* si = sr + NS * i;
       const double* Ri = art ? ar + 6 * i : nullptr;
       const double hi = h[i], mi = m[i], rhoi = rho[i], ci = cs[i];
-      double ai0 = 0, ai1 = 0, ai2 = 0;
+      double ai0 = 0, ai1 = 0, ai2 = 0, qi = 0;
       for (int32_t e = blk.start[k]; e < blk.start[k + 1]; ++e) {
         const double F = blk.fgrad[e];
         if (F == 0.0) continue;                      // outside the support (skin pair)
         const int32_t j = blk.j[e];
         const double dx2 = DIM == 3 ? xi2 - x[3 * j + 2] : 0.0;
         const double v2 = DIM == 3 ? vi2 - v[3 * j + 2] : 0.0;
-        double f[3];
+        double f[3], q;
         pair_force(si, sr + NS * j, rhoi, rho[j], hi, h[j], ci, cs[j], Ri,
                    art ? ar + 6 * j : nullptr, xi0 - x[3 * j], xi1 - x[3 * j + 1], dx2,
-                   vi0 - v[3 * j], vi1 - v[3 * j + 1], v2, F, f);
+                   vi0 - v[3 * j], vi1 - v[3 * j + 1], v2, F, f, q);
         const double mj = m[j];
         ai0 += mj * f[0]; ai1 += mj * f[1]; ai2 += mj * f[2];
+        qi += mj * q;
         double* aj = acc + 3 * static_cast<std::size_t>(j);
         aj[0] -= mi * f[0]; aj[1] -= mi * f[1]; aj[2] -= mi * f[2];
       }
       acc[3 * i] += ai0; acc[3 * i + 1] += ai1; acc[3 * i + 2] += ai2;
+      qb += mi * qi;
     }
+    blk_visc_[static_cast<std::size_t>(&blk - pairs_.blocks.data())] = qb;
   });
+  p_visc_ = 0.0;
+  for (double qb : blk_visc_) p_visc_ += qb;
+  g_force_ = {prm_.gravity[0], prm_.gravity[1], DIM == 3 ? prm_.gravity[2] : 0.0};
   if (planes_.empty()) return;
   // ghosts: stress terms mirrored from their parents; one-sided pairs.  The
   // force on the particles is the plane's reaction; it is split over the
@@ -713,7 +771,12 @@ void SPHBody::force_pass() {
   const double* gv = ghost_v_.data();
   const double* gs = ghost_sr_.data();
   const double* ga = ghost_art_.data();
-#pragma omp parallel if (par)
+  // viscous dissipation of the (particle, ghost) pairs: each pair has its
+  // mirror twin (the ghost's parent with the particle's ghost) in the list, and
+  // the pair's power m_i m_j q is shared between the two real particles, so
+  // each entry counts half of it (>= 0 like a real pair's)
+  double qg = 0.0;
+#pragma omp parallel if (par) reduction(+ : qg)
   {
     std::vector<double> wl(3 * np, 0.0);
 #pragma omp for schedule(dynamic, 256)
@@ -729,10 +792,11 @@ void SPHBody::force_pass() {
         const int32_t j = ghost_parent_[g];
         const double dx2 = DIM == 3 ? x[3 * i + 2] - gx[3 * g + 2] : 0.0;
         const double v2 = DIM == 3 ? v[3 * i + 2] - gv[3 * g + 2] : 0.0;
-        double f[3];
+        double f[3], q;
         pair_force(si, gs + NS * g, rho[i], rho[j], h[i], h[j], cs[i], cs[j], Ri,
                    art ? ga + 6 * g : nullptr, x[3 * i] - gx[3 * g], x[3 * i + 1] - gx[3 * g + 1],
-                   dx2, v[3 * i] - gv[3 * g], v[3 * i + 1] - gv[3 * g + 1], v2, F, f);
+                   dx2, v[3 * i] - gv[3 * g], v[3 * i + 1] - gv[3 * g + 1], v2, F, f, q);
+        qg += 0.5 * m[i] * m[j] * q;
         double fi[3] = {m[i] * m[j] * f[0], m[i] * m[j] * f[1], m[i] * m[j] * f[2]};  // N
         for (int c = 0; c < 3; ++c) ai[c] += m[j] * f[c];
         const uint32_t mask = ghost_mask_[g];
@@ -751,10 +815,12 @@ void SPHBody::force_pass() {
   }
   for (std::size_t k = 0; k < np; ++k)
     for (int c = 0; c < 3; ++c) planes_[k].force[c] = wall[3 * k + c];
+  p_visc_ += qg;
 }
 
 void SPHBody::compute_forces(double t, double dt_prev) {
   last_time_ = t;
+  dt_prev_ = dt_prev;
   if (step_ % 10 == 0) check_finite(t);
   auto t0 = clock_t_::now();
   if (lists_need_rebuild()) {
@@ -778,6 +844,10 @@ void SPHBody::compute_forces(double t, double dt_prev) {
   timers_.constitutive += seconds_since(t0);
   t0 = clock_t_::now();
   run_force_pass();
+  // viscous work over [t^(n-1), t^n], trapezoidal in the dissipation rate
+  // (p_visc_step_: this path's last rate; evaluate_forces() leaves it alone)
+  if (dt_prev > 0.0) w_visc_ += 0.5 * dt_prev * (p_visc_step_ + p_visc_);
+  p_visc_step_ = p_visc_;
   if (dt_prev > 0.0) smoothing_length_update(dt_prev);
   timers_.forces += seconds_since(t0);
 }
@@ -855,18 +925,36 @@ void SPHBody::integrate(double dt_kick, double dt) {
   const std::size_t n = p_.n;
   const int dim = prm_.dim;
   const double damp = prm_.velocity_damping;
-#pragma omp parallel for schedule(static) if (p_.n >= kParallelMin)
+  // Velocity at the force instant t^n, v^n = v^(n-1/2) + (dt_prev / 2) a^n, for
+  // the kinetic energy and gravity power at t^n (the instant of the stress and
+  // viscous terms).  Over [t^(n-1), t^n] the leapfrog has v^n - v^(n-1) =
+  // dt_prev (a^(n-1) + a^n) / 2, so the trapezoidal gravity work
+  // dt_prev (g.P^(n-1) + g.P^n) / 2 (P: momentum of the free particles) is
+  // exactly the gravity share of the kinetic-energy change for constant g.
+  const double half_prev = 0.5 * dt_prev_;
+  const double g0 = g_force_[0], g1 = g_force_[1], g2 = g_force_[2];
+  double gp = 0.0, ekn = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : gp, ekn) if (p_.n >= kParallelMin)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
     double* v = &p_.v[3 * i];
     double* x = &p_.x[3 * i];
     const double* a = &p_.a[3 * i];
     if (p_.motion[i] == Free) {
+      const double vn[3] = {v[0] + half_prev * a[0], v[1] + half_prev * a[1],
+                            dim == 3 ? v[2] + half_prev * a[2] : v[2]};
+      gp += p_.mass[i] * (g0 * vn[0] + g1 * vn[1] + g2 * vn[2]);
+      ekn += p_.mass[i] * (vn[0] * vn[0] + vn[1] * vn[1] + vn[2] * vn[2]);
       for (int d = 0; d < dim; ++d) v[d] += dt_kick * a[d];
       if (damp > 0.0)  // implicit in v: unconditionally stable for any c dt
         for (int d = 0; d < dim; ++d) v[d] /= (1.0 + damp * dt_kick);
+    } else {
+      ekn += p_.mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     }
     for (int d = 0; d < dim; ++d) x[d] += dt * v[d];
   }
+  w_grav_ += half_prev * (g_power_ + gp);
+  g_power_ = gp;
+  e_kin_n_ = 0.5 * ekn;
   if (!planes_.empty()) reflect_through_planes();
   ++step_;
   ++timers_.steps;

@@ -2,12 +2,15 @@
 
 SI units everywhere (m, kg, s, N, Pa); stresses tension-positive inside.
 """
-from . import _core, fem, material_point, tire
+from . import _core, fem, material_point, pavement, tire
 from ._core import DivergenceError
 from ._validate import InputError
 from .io import HistoryWriter, ParticleSeriesWriter, read_history
 from .materials import ElasticMaterial, SnowMaterial
-from .simulation import Simulation, SnowView, Wall
+from .handles import BodyHandle, ContactHandle, Wall
+from .scene import Scene
+from .simulation import Simulation
+from .views import FEView, RigidView, SnowView
 from .sph import SnowBed, SPHSettings, kernel_dwdr, kernel_value, lattice
 
 __version__ = "0.1.0"
@@ -20,7 +23,8 @@ def set_threads(n: int) -> None:
 
 __all__ = [
     "DivergenceError", "InputError", "SnowMaterial", "ElasticMaterial", "SnowBed", "SPHSettings",
-    "Simulation", "SnowView", "Wall", "HistoryWriter", "ParticleSeriesWriter", "read_history",
+    "Simulation", "Scene", "SnowView", "FEView", "RigidView", "Wall", "BodyHandle",
+    "ContactHandle", "pavement", "HistoryWriter", "ParticleSeriesWriter", "read_history",
     "kernel_value", "kernel_dwdr", "lattice", "material_point", "tire", "fem", "set_threads",
     "__version__",
 ]

@@ -34,7 +34,8 @@ class ParticleSeriesWriter:
     xx,yy,zz,xy,yz,zx, tension positive.
     """
 
-    def __init__(self, directory, prefix: str = "snow", fields=None):
+    def __init__(self, directory, prefix: str = "snow", fields=None, body: str = "snow"):
+        self.body = body
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self.prefix = prefix
@@ -46,7 +47,8 @@ class ParticleSeriesWriter:
         return self.directory / f"{self.prefix}.pvd"
 
     def write(self, sim) -> Path:
-        snow = sim.snow
+        """Write one frame of the SPH body ``self.body`` of ``sim``; returns its path."""
+        snow = sim.bodies[self.body].view
         pts = np.array(snow.positions)
         point_data = {}
         for attr, (name, unit) in self.fields.items():

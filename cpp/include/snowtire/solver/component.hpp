@@ -1,14 +1,21 @@
 // The pieces one explicit time loop composes.  A Body owns degrees of
-// freedom and integrates them (SPH snow now; the FE tire later); an
-// Interaction adds forces between bodies or from the environment (rigid
-// walls now; node-to-surface contact later).  The Stepper calls, per step:
-//   dt = min(body.stable_dt())
-//   body.compute_forces(t, dt_prev)      internal forces at x^n
-//   interaction.apply(t, dt, dt_kick)    boundary / contact forces at x^n
-//   body.integrate(dt_kick, dt)          v^{n+1/2}, x^{n+1}
-//   interaction.advance(t, dt)           move walls, record histories
+// freedom and integrates them (SPH snow, FE tire, pavement, rigid surfaces);
+// an Interaction adds forces to the bodies it declares (walls, planes,
+// node-to-surface contact).  Each body keeps its own clock: the Stepper
+// (stepper.hpp) steps fast bodies several substeps per macro step, and an
+// interaction is evaluated at the rate of its finest body.  Per evaluation:
+//   body.compute_forces(t_b, dt_prev_b)   at the start of the body's step
+//   interaction.apply(ctx)                adds forces to each side, weighted
+//   body.integrate(dt_kick_b, dt_b)       at the end of the body's step
+//   interaction.advance(ctx)              move walls, after its finest body
+// A coarser side's forces accumulate over the finer substeps with weight
+// dt_kick(interaction) / dt_kick(body), so that the impulse it receives over
+// its step equals what the finer side receives over its substeps (momentum
+// is exchanged exactly); at ratio 1 the weight is exactly 1.
 #pragma once
+#include <array>
 #include <string>
+#include <vector>
 
 namespace snowtire::solver {
 
@@ -16,20 +23,41 @@ class Body {
  public:
   virtual ~Body() = default;
   virtual std::string name() const = 0;
+  // Stable step (s); +inf for bodies with no dynamics of their own (rigid
+  // surfaces with prescribed motion).
   virtual double stable_dt() const = 0;
   virtual void compute_forces(double t, double dt_prev) = 0;
   virtual void integrate(double dt_kick, double dt) = 0;
   virtual double kinetic_energy() const { return 0.0; }
 };
 
+// How one coupled body stands at an interaction's evaluation.
+struct SideStep {
+  double dt = 0.0;       // s, the body's own step
+  double dt_kick = 0.0;  // s, its velocity-update interval 0.5 (dt_prev + dt)
+  double weight = 1.0;   // factor on the forces added to it (see above)
+  double lag = 0.0;      // s, prediction time of a coarser body's points, x + v lag:
+                         // evaluation time minus its state time, less half of
+                         // (its step - the evaluation step), so the lags average
+                         // to zero over its step; 0 for the finest side
+  long long steps = 0;   // steps the body has taken (changes when it moves)
+};
+
+struct StepContext {
+  double t = 0.0;        // s, time of this evaluation
+  double dt = 0.0;       // s, the interaction's rate: its finest body's step
+  double dt_kick = 0.0;  // s, that body's kick interval
+  std::array<SideStep, 2> side{};  // per body, in bodies() order
+};
+
 class Interaction {
  public:
   virtual ~Interaction() = default;
   virtual std::string name() const = 0;
-  // dt: the coming step (x^n -> x^{n+1}); dt_kick: the velocity update
-  // interval 0.5 (dt_prev + dt) over which the forces act on v.
-  virtual void apply(double t, double dt, double dt_kick) = 0;
-  virtual void advance(double /*t*/, double /*dt*/) {}
+  // The bodies this interaction adds forces to (one or two).
+  virtual std::vector<const Body*> bodies() const = 0;
+  virtual void apply(const StepContext& ctx) = 0;
+  virtual void advance(const StepContext& /*ctx*/) {}
 };
 
 }  // namespace snowtire::solver

@@ -77,6 +77,24 @@ class SPHBody : public solver::Body {
   void integrate(double dt_kick, double dt) override;
   double kinetic_energy() const override;
 
+  // Energy terms (J; J/m in 2D), cumulative since construction, each summed in
+  // the body's own passes (docs/theory.md, "SPH energy terms").  All refer to
+  // the force instant t^n of the last step (time - dt_last), trapezoidal in time:
+  //   stress_work          W_int = sum_steps sum_i V_i sigma_mid : D_i dt  (constitutive update)
+  //   plastic_dissipation  W_p   = sum V_i sigma_new : C^-1 : (sigma_trial - sigma_new) >= 0
+  //   elastic_energy       E_el  = W_int - W_p (change of the stored energy since the start)
+  //   viscous_dissipation  W_av  = int sum_pairs m_i m_j Pi_ij F_ij (v_ij . x_ij) dt >= 0
+  //   gravity_work         W_g   = int sum_free m_i g . v_i dt
+  //   kinetic_energy_at_forces  E_kin(t^n), v^n = v^(n-1/2) + (dt_prev/2) a^n
+  // Without other forces (walls, contacts, damping, artificial stress):
+  //   E_kin(t^n) + E_el + W_p + W_av - W_g = E_kin(0) + O(discretisation).
+  double kinetic_energy_at_forces() const { return e_kin_n_; }
+  double stress_work() const { return w_int_; }
+  double elastic_energy() const { return w_int_ - w_plastic_; }
+  double plastic_dissipation() const { return w_plastic_; }
+  double viscous_dissipation() const { return w_visc_; }
+  double gravity_work() const { return w_grav_; }
+
   ParticleStore& particles() { return p_; }
   const ParticleStore& particles() const { return p_; }
   const SPHParams& params() const { return prm_; }
@@ -140,6 +158,7 @@ class SPHBody : public solver::Body {
   long long last_sort_step_ = -1000000000;
   long long n_rebuilds_ = 0;
   std::vector<double> Kmat_, Gmat_;
+  std::vector<double> inv_2G_, inv_3K_;            // 1/(2G), 1/(3K) per material (energy terms)
   // symmetry planes and their ghosts: x_g = Q x_parent + b, v_g = Q v_parent
   std::vector<SymmetryPlane> planes_;
   std::vector<int32_t> ghost_parent_;
@@ -151,6 +170,14 @@ class SPHBody : public solver::Body {
   std::vector<float> gp_F_;                        // dW/dr / r of each (particle, ghost) pair
   double w_spacing_ = 1.0;
   SPHTimers timers_;
+  // energy terms (see stress_work() ...): accumulated (J); the viscous
+  // dissipation rate of the last force pass and of the last compute_forces (W),
+  // gravity of the last force pass (m/s^2), g . P at t^n (W)
+  double w_int_ = 0.0, w_plastic_ = 0.0, w_visc_ = 0.0, w_grav_ = 0.0, e_kin_n_ = 0.0;
+  double p_visc_ = 0.0, p_visc_step_ = 0.0, g_power_ = 0.0;
+  double dt_prev_ = 0.0;                           // s, of the last compute_forces
+  std::array<double, 3> g_force_{0.0, 0.0, 0.0};
+  std::vector<double> blk_visc_;                   // per pair block, summed in block order
   long long step_ = 0;
   double last_time_ = 0.0;
 };
