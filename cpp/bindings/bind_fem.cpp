@@ -166,6 +166,9 @@ void bind_fem(py::module_& m) {
       .def_property_readonly("x0", [](py::object self) {
         auto& b = self.cast<RigidSurface&>();
         return view(b.x0, b.n_nodes(), 3, self); }, "(N, 3) reference positions (m).")
+      .def_property_readonly("mass", [](py::object self) {
+        auto& b = self.cast<RigidSurface&>();
+        return view(b.mass, b.n_nodes(), 0, self); }, "(N,) node masses: +inf (rigid).")
       .def_property_readonly("f", [](py::object self) {
         auto& b = self.cast<RigidSurface&>();
         return view(b.f, b.n_nodes(), 3, self); }, "(N, 3) contact forces on the nodes, last step (N).")
