@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "snowtire/solver/stepper.hpp"
+#include "snowtire/core/errors.hpp"
 
 #ifdef SNOWTIRE_HAVE_OPENMP
 #include <omp.h>
@@ -509,7 +509,7 @@ void FEBody::evaluate() {
   if (bad >= 0) {
     std::ostringstream os;
     os << "FE element " << bad << " inverted (J = " << badJ << ") at t = " << time_ << " s";
-    throw solver::DivergenceError(os.str());
+    throw DivergenceError(os.str());
   }
   e_int_ = eint;
   e_hg_ = ehg;

@@ -1,6 +1,6 @@
 #include "snowtire/sph/neighbors.hpp"
 
-#include "snowtire/solver/stepper.hpp"
+#include "snowtire/core/errors.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -24,7 +24,7 @@ void build_grid(int dim, std::size_t n, const double* x, double cell, CellGrid& 
   }
   const double lo[3] = {l0, l1, l2}, hi[3] = {u0, u1, u2};
   if (!std::isfinite(l0 + l1 + l2 + u0 + u1 + u2))
-    throw solver::DivergenceError("non-finite particle position in the neighbour search: the run diverged");
+    throw DivergenceError("non-finite particle position in the neighbour search: the run diverged");
   // Never more than ~8 cells per particle (a few far-flung particles).
   for (;;) {
     double ncell = 1.0;
