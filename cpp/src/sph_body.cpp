@@ -571,14 +571,18 @@ void SPHBody::constitutive_update(double dt) {
       // C^-1 ds = dev(ds) / (2G) + tr(ds) / (9K) I
       const double dm = (ds[XX] + ds[YY] + ds[ZZ]) * (1.0 / 3.0);
       const double vpart = dm * i3K;
-      double w = 0.0, ref = 0.0;
+      double de_el[6], w = 0.0;
       for (int c = 0; c < 6; ++c) {
-        const double de_el = c < 3 ? (ds[c] - dm) * iG2 + vpart : ds[c] * iG2;
-        const double f = c < 3 ? 1.0 : 2.0;
-        w += f * s[c] * (d[c] - de_el);
-        ref += f * std::abs(s[c]) * (std::abs(d[c]) + std::abs(de_el) + std::abs(s[c]) * iG2);
+        de_el[c] = c < 3 ? (ds[c] - dm) * iG2 + vpart : ds[c] * iG2;
+        w += (c < 3 ? 1.0 : 2.0) * s[c] * (d[c] - de_el[c]);
       }
-      if (w < 0.0 && w > -1e-12 * ref) w = 0.0;   // round-off of d - C^-1 ds
+      if (w < 0.0) {   // clip the round-off of d - C^-1 ds (never more)
+        double ref = 0.0;
+        for (int c = 0; c < 6; ++c)
+          ref += (c < 3 ? 1.0 : 2.0) * std::abs(s[c]) *
+                 (std::abs(d[c]) + std::abs(de_el[c]) + std::abs(s[c]) * iG2);
+        if (w > -1e-12 * ref) w = 0.0;
+      }
       wp += vol * w;
     }
   }
@@ -666,14 +670,14 @@ void SPHBody::force_pass() {
   const double as_n = prm_.as_n, inv_wsp = 1.0 / w_spacing_;
   constexpr KernelType kt = static_cast<KernelType>(KT);
   // T . grad_i W of one pair (stress, viscosity and artificial stress terms):
-  // i is a particle, j a particle or a ghost.  q: Pi F (v_ij . x_ij) >= 0 (Pi >= 0,
-  // F = dW/dr / r <= 0, v_ij . x_ij < 0), so that m_i m_j q is the power the
-  // viscosity removes from the pair (its forces m_i m_j (-Pi grad_i W) on i and
-  // the opposite on j, dotted with v_i and v_j).
+  // i is a particle, j a particle or a ghost.  q += wq Pi F (v_ij . x_ij), a
+  // term >= 0 (Pi >= 0, F = dW/dr / r <= 0, v_ij . x_ij < 0): with wq = m_j it
+  // sums to the power the viscosity removes from the pair (its forces
+  // m_i m_j (-Pi grad_i W) on i and the opposite on j, dotted with v_i, v_j) / m_i.
   auto pair_force = [&](const double* si, const double* sj, double rhoi, double rhoj, double hi,
                         double hj, double ci, double cj, const double* Ri, const double* Rj,
                         double dx0, double dx1, double dx2, double v0, double v1, double v2,
-                        double F, double f[3], double& q) {
+                        double F, double f[3], double wq, double& q) {
     const double g0 = F * dx0, g1 = F * dx1, g2 = F * dx2;
     // T: symmetric (Txy = Tyx ...) in the standard form; general 3x3 when corrected
     double Txx, Tyy, Txy, Tyx, Tzz = 0, Tyz = 0, Tzy = 0, Tzx = 0, Txz = 0;
@@ -700,9 +704,7 @@ void SPHBody::force_pass() {
       const double mu = hij * vr / (r2 + 0.01 * hij * hij);
       const double Pi = (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) / (0.5 * (rhoi + rhoj));
       Txx -= Pi; Tyy -= Pi; Tzz -= Pi;
-      q = Pi * F * vr;
-    } else {
-      q = 0.0;
+      q += wq * (Pi * F * vr);
     }
     if constexpr (ART) {
       const double r = std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
@@ -741,13 +743,12 @@ void SPHBody::force_pass() {
         const int32_t j = blk.j[e];
         const double dx2 = DIM == 3 ? xi2 - x[3 * j + 2] : 0.0;
         const double v2 = DIM == 3 ? vi2 - v[3 * j + 2] : 0.0;
-        double f[3], q;
+        const double mj = m[j];
+        double f[3];
         pair_force(si, sr + NS * j, rhoi, rho[j], hi, h[j], ci, cs[j], Ri,
                    art ? ar + 6 * j : nullptr, xi0 - x[3 * j], xi1 - x[3 * j + 1], dx2,
-                   vi0 - v[3 * j], vi1 - v[3 * j + 1], v2, F, f, q);
-        const double mj = m[j];
+                   vi0 - v[3 * j], vi1 - v[3 * j + 1], v2, F, f, mj, qi);
         ai0 += mj * f[0]; ai1 += mj * f[1]; ai2 += mj * f[2];
-        qi += mj * q;
         double* aj = acc + 3 * static_cast<std::size_t>(j);
         aj[0] -= mi * f[0]; aj[1] -= mi * f[1]; aj[2] -= mi * f[2];
       }
@@ -792,11 +793,11 @@ void SPHBody::force_pass() {
         const int32_t j = ghost_parent_[g];
         const double dx2 = DIM == 3 ? x[3 * i + 2] - gx[3 * g + 2] : 0.0;
         const double v2 = DIM == 3 ? v[3 * i + 2] - gv[3 * g + 2] : 0.0;
-        double f[3], q;
+        double f[3];
         pair_force(si, gs + NS * g, rho[i], rho[j], h[i], h[j], cs[i], cs[j], Ri,
                    art ? ga + 6 * g : nullptr, x[3 * i] - gx[3 * g], x[3 * i + 1] - gx[3 * g + 1],
-                   dx2, v[3 * i] - gv[3 * g], v[3 * i + 1] - gv[3 * g + 1], v2, F, f, q);
-        qg += 0.5 * m[i] * m[j] * q;
+                   dx2, v[3 * i] - gv[3 * g], v[3 * i + 1] - gv[3 * g + 1], v2, F, f,
+                   0.5 * m[i] * m[j], qg);
         double fi[3] = {m[i] * m[j] * f[0], m[i] * m[j] * f[1], m[i] * m[j] * f[2]};  // N
         for (int c = 0; c < 3; ++c) ai[c] += m[j] * f[c];
         const uint32_t mask = ghost_mask_[g];
