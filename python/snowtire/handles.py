@@ -70,6 +70,10 @@ class BodyHandle:
         n = self.name
         u = {f"{n}.kinetic_energy": "J (J/m in 2D)", f"{n}.dt": "s", f"{n}.ratio": "-",
              f"{n}.steps": "-"}
+        if self.kind == "sph":
+            for k in ("elastic_energy", "plastic_dissipation", "viscous_dissipation",
+                      "gravity_work"):
+                u[f"{n}.{k}"] = "J (J/m in 2D)"
         if self.kind == "fem":
             for k in ("internal", "hourglass", "damping", "external_work"):
                 u[f"{n}.{k}_energy" if k != "external_work" else f"{n}.external_work"] = "J"
@@ -88,6 +92,12 @@ class BodyHandle:
         n = self.name
         out = {f"{n}.kinetic_energy": self.core.kinetic_energy(), f"{n}.dt": clock.dt,
                f"{n}.ratio": clock.ratio, f"{n}.steps": clock.steps}
+        if self.kind == "sph":
+            c = self.core
+            out[f"{n}.elastic_energy"] = c.elastic_energy()
+            out[f"{n}.plastic_dissipation"] = c.plastic_dissipation()
+            out[f"{n}.viscous_dissipation"] = c.viscous_dissipation()
+            out[f"{n}.gravity_work"] = c.gravity_work()
         if self.kind == "fem":
             e = self.view.energies()
             out[f"{n}.internal_energy"] = e["internal"]

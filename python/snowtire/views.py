@@ -60,8 +60,15 @@ class SnowView:
         return -self.stress[:, :3].sum(axis=1) / 3.0
 
     def energies(self) -> dict:
-        """Energies of the particles (J; J/m in 2D): kinetic."""
-        return {"kinetic": self._body.kinetic_energy()}
+        """Energies of the particles (J; J/m in 2D), each accumulated on its own
+        (docs/theory.md section 24): kinetic (at the last force instant), elastic
+        (stored, change since the start), plastic and viscous (artificial
+        viscosity) dissipation (>= 0) and gravity work.  Without walls or contact:
+        kinetic + elastic + plastic + viscous - gravity_work = initial kinetic."""
+        b = self._body
+        return {"kinetic": b.kinetic_energy_at_forces(), "elastic": b.elastic_energy(),
+                "plastic": b.plastic_dissipation(), "viscous": b.viscous_dissipation(),
+                "gravity_work": b.gravity_work()}
 
 
 class FEView:
