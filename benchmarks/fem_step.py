@@ -1,7 +1,7 @@
 """Benchmark: explicit FE step of the 600-12 tire at its default mesh.
 
 Prints JSON: element-steps per second (internal forces, hourglass control,
-central-difference update, in the shared Stepper), the stable time step and
+central-difference update, stepped by ``snowtire.Simulation``), the stable time step and
 the element that sets it, per material, the step and added mass with the
 rigs' DT2MS mass scaling, and the wall time of the radial stiffness rig
 (175/65R14, 220 kPa, 25 mm at 0.1 m/s; the paper's rig tire).  The tire is
@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from snowtire import _core, fem, tire
+from snowtire import Simulation, _core, fem, tire
 from snowtire.tire import rigs
 
 
@@ -42,15 +42,16 @@ def main() -> None:
     scaled = fem.FEBody(mesh.nodes, mesh.hexes, index, mats, fibre=fibre,
                         settings=replace(settings, mass_scaling_dt=rigs.RIG_MASS_SCALING_DT))
     rng = np.random.default_rng(0)
-    body.core.v[:] = rng.normal(scale=1e-3, size=body.core.v.shape)
-    stepper = _core.Stepper()
-    stepper.add_body(body.core)
-    dt0 = stepper.stable_dt()
-    stepper.advance(5, 1e30, 5)                       # warm-up
+    v = body.view.velocities
+    v[:] = rng.normal(scale=1e-3, size=v.shape)
+    sim = Simulation(gravity=(0.0, 0.0, 0.0), dim=3)
+    sim.add_fe_body(body, "tire")
+    dt0 = sim.stable_dt()
+    sim.advance(steps=5, record_every=5)              # warm-up
     t0 = time.perf_counter()
-    stepper.advance(a.steps, 1e30, a.steps)
+    sim.advance(steps=a.steps, record_every=a.steps)  # one history record at the end
     wall = time.perf_counter() - t0
-    dte = np.asarray(body.core.dt_element0)
+    dte = np.asarray(body.view.stable_step)
     per_material = {}
     for k, m in enumerate(mats):
         sel = index == k
@@ -81,7 +82,7 @@ def main() -> None:
         "stable_dt_by_material_s": per_material,
         "hourglass_form": a.hourglass,
         "mass_scaling_target_dt_s": rigs.RIG_MASS_SCALING_DT,
-        "stable_dt_with_mass_scaling_s": scaled.core.stable_dt(),
+        "stable_dt_with_mass_scaling_s": scaled.stable_dt(),
         "added_mass_fraction": scaled.core.added_mass / scaled.core.physical_mass,
         "radial_stiffness_rig": rig,
         "radial_stiffness_rig_wall_time_s": rig["wall_time_s"] if rig else None,

@@ -1,10 +1,12 @@
 """FE loads and constraints: follower pressure (VALIDATION A4 Lame cylinder),
 rigid group, plate contact, mass scaling, mass damping, the assumed-strain
-hourglass form in bending, bad input.  Budget: ~15 s."""
+hourglass form in bending, bad input.  Every run goes through
+``snowtire.Simulation`` (no gravity).  Budget: ~15 s."""
 import numpy as np
 import pytest
 
-from snowtire import InputError, _core, fem
+import snowtire as st
+from snowtire import InputError, fem
 from snowtire.tire import boundary_faces
 
 
@@ -47,11 +49,17 @@ def annulus(a, b, nr, nt, thick):
     return nodes, np.array(hexes)
 
 
+def simulation(body, name="body", **kw):
+    """A Simulation without gravity holding the FE body ``body`` as ``name``."""
+    sim = st.Simulation(gravity=(0.0, 0.0, 0.0), dim=3, **kw)
+    sim.add_fe_body(body, name)
+    return sim
+
+
 def run_to(body, t_end):
-    st = _core.Stepper()
-    st.add_body(body.core)
-    st.advance(10**9, t_end)
-    return st
+    sim = simulation(body)
+    sim.advance(until=t_end, record_every=1000)
+    return sim
 
 
 @pytest.mark.parametrize("nu", [0.3, 0.49])
@@ -76,13 +84,14 @@ def test_lame_thick_cylinder(nu):
     u_exact = (1 + nu) / E * ((1 - 2 * nu) * A * r0 + B / r0)
     if nu == 0.3:
         assert u_exact[np.argmin(r0)] == pytest.approx(0.9079e-6, rel=1e-4)
-    u = np.hypot(body.x[:, 0], body.x[:, 1]) - r0
+    x = body.view.positions
+    u = np.hypot(x[:, 0], x[:, 1]) - r0
     inner = np.abs(r0 - a) < 1e-9
     assert u[inner].mean() == pytest.approx(u_exact[inner].mean(), rel=0.01)
     assert np.max(np.abs(u - u_exact)) < 0.01 * u_exact.max()
     cen = nodes[hexes].mean(axis=1)
     rc, th = np.hypot(cen[:, 0], cen[:, 1]), np.arctan2(cen[:, 1], cen[:, 0])
-    s = body.stress
+    s = body.view.stress
     sn, cs = np.sin(th), np.cos(th)
     s_tt = s[:, 0] * sn**2 + s[:, 1] * cs**2 - 2 * s[:, 3] * sn * cs
     assert np.max(np.abs(s_tt - (A + B / rc**2))) < 0.01 * (A + B / a**2)
@@ -100,15 +109,15 @@ def test_pressure_resultants():
     faces = boundary_faces(hexes)
     body.set_pressure(faces, 1000.0)
     body.evaluate()
-    f_total = body.f.sum(axis=0)  # internal forces sum to zero as well
+    f_total = body.view.forces.sum(axis=0)  # internal forces sum to zero as well
     assert np.abs(f_total).max() < 1e-9 * 1000.0 * 0.1
     top = faces[np.all(nodes[faces][:, :, 2] > 0.05 - 1e-12, axis=1)]
     body.set_pressure(top, 1000.0)
     body.evaluate()
-    fz = body.f[:, 2]  # unstrained: no internal force
+    fz = body.view.forces[:, 2]  # unstrained: no internal force
     assert fz.sum() == pytest.approx(-1000.0 * 0.2 * 0.1, rel=1e-12)
     corner = np.nonzero(np.all(np.abs(nodes - [0.0, 0.0, 0.05]) < 1e-12, axis=1))[0][0]
-    assert body.f[corner, 2] == pytest.approx(-1000.0 * 0.1 * 0.05 / 4, rel=1e-12)
+    assert body.view.forces[corner, 2] == pytest.approx(-1000.0 * 0.1 * 0.05 / 4, rel=1e-12)
 
 
 def test_pressure_ramp_is_smooth():
@@ -129,13 +138,13 @@ def test_rigid_group_rotates_rigidly():
     body.set_rigid(top, center=(0.05, 0.05, 0.1))
     omega = 2.0
     body.core.rigid_velocity = [0, 0, 0, 0, omega, 0]
-    st = run_to(body, 0.25 * np.pi / omega)   # 45 deg
-    ang = omega * st.time
+    sim = run_to(body, 0.25 * np.pi / omega)   # 45 deg
+    ang = omega * sim.time
     R = np.array([[np.cos(ang), 0, np.sin(ang)], [0, 1, 0], [-np.sin(ang), 0, np.cos(ang)]])
     assert np.allclose(body.core.rigid_rotation, R, atol=1e-12)
     expect = (nodes[top] - [0.05, 0.05, 0.1]) @ R.T + [0.05, 0.05, 0.1]
-    assert np.allclose(body.x[top], expect, atol=1e-12)
-    assert np.all(body.jacobian > 0.5)
+    assert np.allclose(body.view.positions[top], expect, atol=1e-12)
+    assert np.all(body.view.jacobian > 0.5)
 
 
 def test_plate_compression_matches_young_modulus():
@@ -149,17 +158,15 @@ def test_plate_compression_matches_young_modulus():
     bottom = np.nonzero(nodes[:, 2] < 1e-12)[0]
     body.prescribe(bottom, dofs=(False, False, True))
     body.prescribe([0], dofs=(True, True, False))            # no rigid drift
-    law = _core.WallContact()
     top = np.nonzero(nodes[:, 2] > 0.04 - 1e-12)[0]
-    plate = _core.FEPlaneContact(body.core, top, [0, 0, 0.04], [0, 0, -1], law)
-    st = _core.Stepper()
-    st.add_body(body.core)
-    st.add_interaction(plate)
+    sim = simulation(body, "block")
+    wall = sim.add_plane((0, 0, 0.04), (0, 0, -1), name="plate", body="block", nodes=top)
+    plate = wall.core
     delta, speed = 0.4e-3, 0.01
-    plate.velocity = [0, 0, -speed]
-    st.advance(10**9, delta / speed)
-    plate.velocity = [0, 0, 0]
-    st.advance(10**9, st.time + 0.05)
+    wall.velocity = (0, 0, -speed)
+    sim.advance(until=delta / speed, record_every=1000)
+    wall.velocity = (0, 0, 0)
+    sim.advance(duration=0.05, record_every=1000)
     pen = np.asarray(plate.penetration).mean()
     F = plate.force[2]   # tire-on-plate force along +z
     strain = (delta - pen) / 0.04
@@ -178,12 +185,14 @@ def cantilever_tip_deflection(nx, form, nz=1, energies=None):
     body = fem.FEBody(nodes, hexes, np.zeros(len(hexes)), [isotropic(E, 0.0, 1000.0)],
                       settings=fem.FESettings(mass_damping=200.0, hourglass_form=form))
     body.prescribe(np.nonzero(nodes[:, 0] < 1e-12)[0])
-    body.f_ext[tip, 2] = -P / len(tip)
+    body.view.external_forces[tip, 2] = -P / len(tip)
     run_to(body, 0.25)   # ~4 periods of the first mode, ~critically damped
-    assert body.kinetic_energy() < 1e-4 * body.internal_energy()
+    e = body.energies()
+    assert e["kinetic"] < 1e-4 * e["internal"]
     if energies is not None:
-        energies.update(body.energies())
-    return (nodes[tip, 2].mean() - body.x[tip, 2].mean()) / (P * L**3 / (3 * E * h**4 / 12))
+        energies.update(e)
+    sag = nodes[tip, 2].mean() - body.view.positions[tip, 2].mean()
+    return sag / (P * L**3 / (3 * E * h**4 / 12))
 
 
 def test_assumed_strain_hourglass_bends_one_element_thick_beam():
@@ -234,14 +243,13 @@ def plate_period_fe(n_across: int) -> float:
     shape = np.cosh(k * nodes[:, 0]) - np.cos(k * nodes[:, 0]) - s * (
         np.sinh(k * nodes[:, 0]) - np.sin(k * nodes[:, 0]))
     body.core.v[:, 1] = 0.5 * shape / shape.max()      # tip 0.5 m/s: deflection ~0.02 m
-    st = _core.Stepper()
-    st.add_body(body.core)
+    sim = simulation(body)
     tip = np.nonzero(nodes[:, 0] > L - 1e-9)[0]
     t, y = [0.0], [0.0]
-    while st.time < 0.4:
-        st.advance(10**9, st.time + 2e-4)
-        t.append(st.time)
-        y.append(float(body.core.x[tip, 1].mean() - H / 2))
+    while sim.time < 0.4:
+        sim.advance(duration=2e-4, record_every=1000)
+        t.append(sim.time)
+        y.append(float(body.view.positions[tip, 1].mean() - H / 2))
     t, y = np.array(t), np.array(y)
     i = np.nonzero(y[1:-1] * y[2:] < 0.0)[0] + 1
     crossings = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
@@ -274,7 +282,7 @@ def test_mass_scaling_reaches_target_and_reports_mass():
     m0 = 1000.0 * 0.01 * 0.01 * 0.0005
     assert scaled.core.physical_mass == pytest.approx(m0, rel=1e-9)
     assert scaled.core.added_mass == pytest.approx(m0 * 15.0, rel=1e-9)
-    assert scaled.mass.sum() == pytest.approx(16 * m0, rel=1e-9)
+    assert scaled.view.masses.sum() == pytest.approx(16 * m0, rel=1e-9)
     loose = fem.FEBody(nodes, hexes, [0], [mat], settings=fem.FESettings(mass_scaling_dt=0.5 * dt0))
     assert loose.core.added_mass == 0.0
 
@@ -305,8 +313,8 @@ def test_bad_fe_loads_raise_clear_errors():
         fem.FESettings(mass_scaling_dt=float("nan"))
     with pytest.raises(InputError, match="hourglass_form"):
         fem.FESettings(hourglass_form="puso")
-    with pytest.raises(ValueError, match="normal"):
-        _core.FEPlaneContact(body.core, [], [0, 0, 0], [0, 0, 0], _core.WallContact())
+    with pytest.raises(InputError, match="normal"):
+        simulation(body).add_plane((0, 0, 0), (0, 0, 0), body="body")
     with pytest.raises(InputError, match="no preset for mesh material 'rubber_x'"):
         fem.materials_for_mesh(["tread_rubber", "rubber_x"])
 

@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq
 
 import snowtire as st
-from snowtire import _core, fem
+from snowtire import fem
 
 # VTK hexahedron: unit cube corners
 CUBE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
@@ -95,18 +95,23 @@ def one_element(materials, nodes=CUBE, fibre=None, hourglass=0.1):
                       settings=fem.FESettings(hourglass_coefficient=hourglass))
 
 
+def simulation(body, **kw):
+    """A Simulation without gravity holding the FE body ``body``."""
+    sim = st.Simulation(gravity=(0.0, 0.0, 0.0), dim=3, **kw)
+    sim.add_fe_body(body, "body")
+    return sim
+
+
 def drive(body, F_target, n=50, dt=1e-6):
     """Move every node along x = F(t) X, F(t) = I + (t/T)(F - I), by prescribed velocities."""
-    stp = _core.Stepper()
-    stp.add_body(body.core)
-    stp.fixed_dt = dt
-    X = np.array(body.x0)
+    sim = simulation(body, fixed_dt=dt)
+    X = np.array(body.view.reference_positions)
     nodes = np.arange(len(X))
     for k in range(n):
         Fn = np.eye(3) + (k + 1) / n * (np.asarray(F_target) - np.eye(3))
-        v = (X @ Fn.T - body.x) / dt
-        body.set_prescribed(nodes, v.reshape(-1))
-        stp.advance(1, 1e9)
+        v = (X @ Fn.T - body.view.positions) / dt
+        body.prescribe(nodes, v)
+        sim.advance(steps=1)
     body.evaluate()
 
 
@@ -116,14 +121,15 @@ def test_single_element_driven_yeoh():
         F = free_lateral(m, mode, lam)
         b = one_element([m], nodes=CUBE * 0.01)
         drive(b, F)
-        np.testing.assert_allclose(b.x, (CUBE * 0.01) @ F.T, atol=1e-12)
-        s = b.stress[0]
+        np.testing.assert_allclose(b.view.positions, (CUBE * 0.01) @ F.T, atol=1e-12)
+        s = b.view.stress[0]
         exact = a3_stress(mode, lam, *TREAD)
         # finite K = 100 mu: A3 to the material-function tolerance above (< 2 %)
         assert s[0] == pytest.approx(exact, rel=0.02)
         k = 1 if mode == "uniaxial" else 2
         assert abs(s[k]) < 1e-6 * abs(exact)
-        assert b.hourglass_energy() < 1e-20 + 1e-12 * b.internal_energy()
+        e = b.energies()
+        assert e["hourglass"] < 1e-20 + 1e-12 * e["internal"]
 
 
 # ---------------------------------------------------------------- orthotropic
@@ -167,7 +173,7 @@ def test_orthotropic_against_compliance(load):
     # same through a driven element
     b = one_element([m], nodes=CUBE * 0.01, fibre=[Q[:, 0]])
     drive(b, F, n=5)
-    st_ = b.stress[0]
+    st_ = b.view.stress[0]
     S = np.array([[st_[0], st_[3], st_[5]], [st_[3], st_[1], st_[4]], [st_[5], st_[4], st_[2]]])
     np.testing.assert_allclose(S, expect, atol=1e-3)
 
@@ -205,16 +211,18 @@ def test_patch_linear_field(which):
     F = np.array([[1.1, 0.05, 0.0], [0.0, 0.95, 0.02], [0.03, 0.0, 1.02]])
     if which == "belt":
         F = np.eye(3) + 1e-4 * (F - np.eye(3))
-    b.x[:] = X @ F.T
+    b.view.positions[:] = X @ F.T
     b.evaluate()
     expect = fem.cauchy_stress(mat, F, fibre=fib[0])
     ev = expect[[0, 1, 2, 0, 1, 2], [0, 1, 2, 1, 2, 0]]
     scale = np.abs(expect).max()
-    np.testing.assert_allclose(b.stress, np.tile(ev, (len(H), 1)), atol=1e-9 * scale)
+    np.testing.assert_allclose(b.view.stress, np.tile(ev, (len(H), 1)), atol=1e-9 * scale)
     centre = 13  # the interior node: equilibrium under uniform stress
-    fmax = np.abs(b.f).max()
-    assert np.abs(b.f[centre]).max() < 1e-9 * fmax
-    assert b.hourglass_energy() < 1e-12 * b.internal_energy()
+    f = b.view.forces
+    fmax = np.abs(f).max()
+    assert np.abs(f[centre]).max() < 1e-9 * fmax
+    e = b.energies()
+    assert e["hourglass"] < 1e-12 * e["internal"]
 
 
 # ---------------------------------------------------------------- dynamics
@@ -233,19 +241,20 @@ def oscillate(nx, ny, nz, setup, n_chunks=40, chunk=50, dt_scale=1.0):
     b = fem.FEBody(X, H, np.zeros(len(H), int), [fem.YeohMaterial.preset("tread")])
     setup(b, X, X.max(axis=0))
     b.evaluate()
-    e0 = b.kinetic_energy() + b.internal_energy() + b.hourglass_energy()
-    stp = _core.Stepper()
-    stp.dt_scale = dt_scale
-    stp.add_body(b.core)
+    e = b.energies()
+    e0 = e["kinetic"] + e["internal"] + e["hourglass"]
+    sim = simulation(b, dt_scale=dt_scale)
     worst, hg, ei, ek = 0.0, [], [], []
     for _ in range(n_chunks):
-        stp.advance(chunk, 1e9)
-        e = b.kinetic_energy_at_forces() + b.internal_energy() + b.hourglass_energy()
-        worst = max(worst, abs(e - e0) / e0)
-        hg.append(b.hourglass_energy())
-        ei.append(b.internal_energy())
-        ek.append(b.kinetic_energy_at_forces())
-    assert stp.step_count == n_chunks * chunk
+        sim.advance(steps=chunk, record_every=chunk)
+        e = b.energies()
+        # kinetic energy at the force evaluation (the leapfrog's half steps averaged)
+        kin = b.core.kinetic_energy_at_forces()
+        worst = max(worst, abs(kin + e["internal"] + e["hourglass"] - e0) / e0)
+        hg.append(e["hourglass"])
+        ei.append(e["internal"])
+        ek.append(kin)
+    assert sim.step_count == n_chunks * chunk
     return e0, worst, max(hg) / max(ei), max(ek)
 
 
@@ -254,7 +263,7 @@ def test_free_oscillation_energy_balance():
     # started by a sine velocity field, ~ 5 periods.  Measured: energy error
     # 2.5 %, max hourglass / max internal energy 0.9 %.
     def axial(b, X, L):
-        b.v[:, 0] = 2.0 * np.sin(np.pi * (X[:, 0] - L[0] / 2) / L[0])
+        b.view.velocities[:, 0] = 2.0 * np.sin(np.pi * (X[:, 0] - L[0] / 2) / L[0])
     e0, worst, hg_ratio, ek_max = oscillate(6, 2, 2, axial)
     assert worst < 0.05
     assert hg_ratio < 0.10
@@ -273,7 +282,7 @@ def test_free_bending_energy_balance():
         u = np.zeros_like(X)
         u[:, 2] = 0.016 * ((X[:, 0] - L[0] / 2) / L[0]) ** 2
         u[:, 0] = 0.08 * (X[:, 2] - L[2] / 2) * (X[:, 0] - L[0] / 2) / L[0]
-        b.x[:] = X + u
+        b.view.positions[:] = X + u
     e0, worst, hg_ratio, ek_max = oscillate(4, 2, 2, bend)
     assert worst < 0.06
     assert ek_max > 0.05 * e0
@@ -292,12 +301,12 @@ def test_stable_dt_bounds():
     L = 0.01
     b = one_element([mat], nodes=CUBE * L, hourglass=0.0)
     exact = cube_dilatational_dt(L, mat.bulk, mat.density)
-    assert b.dt_element0[0] == pytest.approx(exact, rel=1e-10)
+    assert b.view.stable_step[0] == pytest.approx(exact, rel=1e-10)
     # thin belt element (10 x 10 x 1 mm), fibre in plane: direction-aware step
     belt = fem.OrthotropicMaterial.preset("belt")
     thin = CUBE * np.array([0.01, 0.01, 0.001])
     tb = one_element([belt], nodes=thin, fibre=[[1.0, 0.0, 0.0]], hourglass=0.0)
-    dt0 = tb.dt_element0[0]
+    dt0 = tb.view.stable_step[0]
     c_fibre = np.sqrt(belt.ea / belt.density)
     assert dt0 > 3.0 * 0.001 / c_fibre
     # the bound is sharp for one free element: stable just below, unstable above
@@ -305,13 +314,11 @@ def test_stable_dt_bounds():
     amp = {}
     for f in (0.98, 1.05):
         tb2 = one_element([belt], nodes=thin, fibre=[[1.0, 0.0, 0.0]], hourglass=0.0)
-        tb2.x[:] = thin + 1e-9 * rng.standard_normal(thin.shape)
-        stp = _core.Stepper()
-        stp.add_body(tb2.core)
-        stp.fixed_dt = f * dt0
+        tb2.view.positions[:] = thin + 1e-9 * rng.standard_normal(thin.shape)
+        sim = simulation(tb2, fixed_dt=f * dt0)
         try:
-            stp.advance(400, 1e9)
-            amp[f] = np.abs(np.asarray(tb2.x) - thin).max()
+            sim.advance(steps=400, record_every=400)
+            amp[f] = np.abs(np.asarray(tb2.view.positions) - thin).max()
         except st.DivergenceError:
             amp[f] = np.inf
     assert amp[0.98] < 1e-7
@@ -356,13 +363,11 @@ def test_bad_input():
         fem.cauchy_stress(mat, -np.eye(3))
     # inversion during a run: DivergenceError naming element and time
     b = one_element([mat], nodes=CUBE * 0.01)
-    stp = _core.Stepper()
-    stp.add_body(b.core)
-    stp.fixed_dt = 1e-6
-    b.set_prescribed(np.array([0, 1, 2, 3]), np.zeros(3))
-    b.set_prescribed(np.array([4, 5, 6, 7]), np.array([0.0, 0.0, -2000.0]))
+    sim = simulation(b, fixed_dt=1e-6)
+    b.prescribe([0, 1, 2, 3])
+    b.prescribe([4, 5, 6, 7], (0.0, 0.0, -2000.0))
     with pytest.raises(st.DivergenceError, match=r"element 0 inverted .* at t = "):
-        stp.advance(20, 1e9)
+        sim.advance(steps=20)
 
 
 def test_tire_mesh_body_and_direction_aware_step():
@@ -372,10 +377,11 @@ def test_tire_mesh_body_and_direction_aware_step():
     assert len(mats) == 11
     fib = np.where(np.linalg.norm(mesh.fibre, axis=1)[:, None] > 0, mesh.fibre, [1.0, 0, 0])
     b = fem.FEBody(mesh.nodes, mesh.hexes, mi, mats, fibre=fib)
-    assert np.all(np.asarray(b.volume0) > 0)
+    assert np.all(np.asarray(b.view.reference_volume) > 0)
     # mass equals sum rho V over elements
     rho = np.array([m.density for m in mats])[mi]
-    assert np.sum(b.mass) == pytest.approx(np.sum(rho * np.asarray(b.volume0)), rel=1e-12)
+    assert np.sum(b.view.masses) == pytest.approx(np.sum(rho * np.asarray(b.view.reference_volume)),
+                                                  rel=1e-12)
     # belt: the conservative L_min / c_fibre would throw away the in-plane factor
     P = mesh.nodes[mesh.hexes]
     edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4),
@@ -384,7 +390,7 @@ def test_tire_mesh_body_and_direction_aware_step():
     k = [m.name for m in mats].index("belt")
     sel = mi == k
     c_fibre = np.sqrt(mats[k].ea / mats[k].density)
-    assert np.min(np.asarray(b.dt_element0)[sel] / (lmin[sel] / c_fibre)) > 5.0
+    assert np.min(np.asarray(b.view.stable_step)[sel] / (lmin[sel] / c_fibre)) > 5.0
     assert 2e-7 < b.core.stable_dt() < 1e-5
 
 

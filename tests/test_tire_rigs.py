@@ -1,10 +1,11 @@
 """Tire stiffness rigs (paper section 2.3) against VALIDATION B5.
 
-CI runs the rigs on the 175/65R14 at resolution 0.5 (2,170 hexes; three
-runs shared through module fixtures, ~2-3 min on 2 cores) and one free
-inflation at resolution 2 (~45 s).  The default-mesh runs and the
-loading-rate check are ``slow``; their measured figures are in
-docs/theory.md and the issue notes.  Budget: ~4 min.
+CI runs the rigs on the 175/65R14 at resolution 0.5 (2,170 hexes; four
+runs shared through module fixtures, the plate and the node-to-surface road
+at 220 kPa among them, ~3 min on 2 cores) and one free inflation at
+resolution 2 (~45 s).  The default-mesh runs and the loading-rate check are
+``slow``; their measured figures are in docs/theory.md and the issue notes.
+Budget: ~5 min.
 """
 import numpy as np
 import pytest
@@ -31,6 +32,13 @@ def coarse_mesh():
 @pytest.fixture(scope="module")
 def radial_220(coarse_mesh):
     return radial_stiffness(coarse_mesh, 220e3, deflection=0.022, speed=0.2, n_samples=44)
+
+
+@pytest.fixture(scope="module")
+def radial_220_surface(coarse_mesh):
+    """The radial_220 run on a rigid pavement through node-to-surface contact."""
+    return radial_stiffness(coarse_mesh, 220e3, deflection=0.022, speed=0.2, n_samples=44,
+                            road="surface")
 
 
 @pytest.fixture(scope="module")
@@ -74,18 +82,45 @@ def test_rig_is_quasi_static_and_balances_energy(radial_220):
     assert r.info["added_mass"] < 0.05 * r.info["mass"]
 
 
+def test_plate_and_node_to_surface_road_agree(radial_220, radial_220_surface):
+    """The rigid plate (plane contact) and a rigid pavement in node-to-surface
+    contact give the same radial stiffness within 1 % (secant at the rated load
+    and the slope from 0.25 to 1.5 x rated)."""
+    p, s = radial_220, radial_220_surface
+    assert s.info["road"] == "surface" and p.info["road"] == "plate"
+    assert secant_at_rated(s) == pytest.approx(secant_at_rated(p), rel=0.01)
+    lo, hi = 0.25 * RATED_FORCE, 1.5 * RATED_FORCE
+    assert s.stiffness(lo, hi) == pytest.approx(p.stiffness(lo, hi), rel=0.01)
+    # the pavement's force on the tire balances the rim force as the plate's does
+    loaded = s.force > 0.25 * RATED_FORCE
+    assert abs(np.median((s.plate_force[loaded] - s.force[loaded]) / s.force[loaded])) < 0.03
+
+
 def test_rig_record_saves_with_units(radial_220, tmp_path):
+    """One results format with the snow runs: /history/<series> with units and
+    the configuration as JSON, read by snowtire.read_history and RigResult.load."""
     import h5py
 
+    from snowtire import read_history
     from snowtire.tire.rigs import RigResult
     path = tmp_path / "radial.h5"
     radial_220.save(path)
     with h5py.File(path) as f:
-        assert f["curve/force"].attrs["unit"] == "N"
-        assert f["curve/displacement"].attrs["unit"] == "m"
-        assert f["energies/internal"].attrs["unit"] == "J"
+        assert f["history/rig.force"].attrs["unit"] == "N"
+        assert f["history/rig.displacement"].attrs["unit"] == "m"
+        assert f["history/tire.internal_energy"].attrs["unit"] == "J"
+        assert "SI" in f.attrs["units_note"]
+    arrays, units, cfg = read_history(path)
+    assert len({a.shape for a in arrays.values()}) == 1          # one row per sample
+    assert units["tire.rim_force_z"] == "N" and units["time"] == "s"
+    assert np.array_equal(arrays["tire.rim_force_z"], radial_220.force)   # radial: rim z
+    assert np.array_equal(arrays["rig.force"], radial_220.force)
+    assert cfg["rig"]["info"]["pressure"] == 220e3 and cfg["rig"]["parameters"]["n_samples"] == 44
+    assert cfg["gravity"] == [0.0, 0.0, 0.0] and "tire" in cfg["bodies"] and "road" in cfg["walls"]
     back = RigResult.load(path)
     assert np.array_equal(back.force, radial_220.force)
+    assert np.array_equal(back.displacement, radial_220.displacement)
+    assert np.array_equal(back.energies["internal"], radial_220.energies["internal"])
     assert back.info["pressure"] == radial_220.info["pressure"]
 
 
@@ -112,6 +147,8 @@ def test_rig_bad_input(coarse_mesh):
         radial_stiffness(coarse_mesh, 2e5, speed=0.0)
     with pytest.raises(InputError, match="mesh"):
         radial_stiffness("175/65R14")
+    with pytest.raises(InputError, match="road"):
+        radial_stiffness(coarse_mesh, 2e5, road="ice")
 
 
 @pytest.fixture(scope="module")
@@ -228,3 +265,6 @@ def test_cli_rig_writes_curve_with_units(tmp_path, capsys):
     data = np.loadtxt(tmp_path / "radial_stiffness.csv", delimiter=",", skiprows=1)
     assert np.all(np.isfinite(data)) and data[-1, 1] > 100.0 and data[:, 0].min() >= 0.0
     assert "curve:" in capsys.readouterr().out
+    from snowtire import read_history
+    arrays, units, cfg = read_history(tmp_path / "radial_stiffness.h5")
+    assert units["rig.force"] == "N" and cfg["rig"]["parameters"]["deflection_m"] == 0.003

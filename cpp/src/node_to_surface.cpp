@@ -41,6 +41,88 @@ void eval_quad(const double X[4][3], double xi, double eta, double x[3], double 
 inline void shape(double xi, double eta, double N[4]) {
   for (int a = 0; a < 4; ++a) N[a] = 0.25 * (1 + kXi[a] * xi) * (1 + kEta[a] * eta);
 }
+
+// A lower bound on the signed distance project_on_quad returns for any point
+// p, whatever branch it takes: there sd = (p - c) . n with c on the quad (a
+// convex combination of the nodes) and n the unit normal N / |N| at some
+// (xi, eta) of the square (or sd = |p - c| >= (p - c) . n0 in front of an
+// edge).  N = x_xi x x_eta = N0 + xi A + eta B exactly (bilinear map), so
+// with n0 = N0 / |N0|, n deviates from n0 by at most
+//   |n - n0| <= sqrt(2) sin(angle) <= sqrt(2) (|A_t| + |B_t|) / (|N0| - |A_n| - |B_n|)
+// (_t, _n: parts across and along n0; valid while the denominator is > 0,
+// which keeps the angle below 90 degrees), and |p - c| <= |p - x_c| + R,
+// x_c the node centroid, R its largest node distance.  Hence
+//   sd >= n0 . p - max_a n0 . X_a - delta (|p - x_c| + R).
+// Stored per segment: n0 (3), max_a n0 . X_a, x_c (3), R, delta (inf when
+// the bound does not hold).
+constexpr int kFront = 10;
+void front_bound(const double X[4][3], double* fb) {
+  double a[3], b[3], c[3];
+  for (int d = 0; d < 3; ++d) {
+    a[d] = 0.25 * (-X[0][d] + X[1][d] + X[2][d] - X[3][d]);
+    b[d] = 0.25 * (-X[0][d] - X[1][d] + X[2][d] + X[3][d]);
+    c[d] = 0.25 * (X[0][d] - X[1][d] + X[2][d] - X[3][d]);
+  }
+  double N0[3], A[3], B[3];
+  cross3(a, b, N0);
+  cross3(a, c, A);
+  cross3(c, b, B);
+  const double l0 = std::sqrt(dot3(N0, N0));
+  double* n0 = fb;
+  double* xc = fb + 4;
+  if (!(l0 > 0.0)) {  // no normal: the bounds fall back on the box
+    for (int k = 0; k < kFront; ++k) fb[k] = 0.0;
+    fb[3] = std::numeric_limits<double>::infinity();
+    fb[8] = std::numeric_limits<double>::infinity();
+    fb[7] = std::numeric_limits<double>::infinity();
+    fb[9] = -std::numeric_limits<double>::infinity();
+    return;
+  }
+  for (int d = 0; d < 3; ++d) n0[d] = N0[d] / l0;
+  const double an = dot3(A, n0), bn = dot3(B, n0);
+  double at2 = 0.0, bt2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    at2 += (A[d] - an * n0[d]) * (A[d] - an * n0[d]);
+    bt2 += (B[d] - bn * n0[d]) * (B[d] - bn * n0[d]);
+  }
+  const double den = l0 - std::abs(an) - std::abs(bn);
+  double hmax = -std::numeric_limits<double>::infinity(), hmin = -hmax, r2 = 0.0;
+  for (int d = 0; d < 3; ++d) xc[d] = 0.25 * (X[0][d] + X[1][d] + X[2][d] + X[3][d]);
+  for (int k = 0; k < 4; ++k) {
+    hmax = std::max(hmax, dot3(n0, X[k]));
+    hmin = std::min(hmin, dot3(n0, X[k]));
+    const double r[3] = {X[k][0] - xc[0], X[k][1] - xc[1], X[k][2] - xc[2]};
+    r2 = std::max(r2, dot3(r, r));
+  }
+  fb[3] = hmax;
+  fb[7] = std::sqrt(r2);
+  fb[9] = hmin;
+  // 1.01: head room for the round-off of this estimate itself
+  fb[8] = den > 0.0 ? 1.01 * std::sqrt(2.0) * (std::sqrt(at2) + std::sqrt(bt2)) / den
+                    : std::numeric_limits<double>::infinity();
+}
+// A lower bound on the distance from p to the quad (any point of it lies in
+// its box, in the ball of radius R about the node centroid, and between the
+// planes normal to n0 through its nodes): the largest of the three.
+inline double distance_bound(const double* b, const double* fb, const double p[3]) {
+  double d2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const double below = b[d] - p[d], above = p[d] - b[3 + d];
+    const double t = below > 0.0 ? below : (above > 0.0 ? above : 0.0);
+    d2 += t * t;
+  }
+  const double r[3] = {p[0] - fb[4], p[1] - fb[5], p[2] - fb[6]};
+  const double h = dot3(fb, p);
+  const double slab = std::max({0.0, h - fb[3], fb[9] - h});
+  return std::max({std::sqrt(d2), std::sqrt(dot3(r, r)) - fb[7], slab});
+}
+// The bound of front_bound at p (-inf when it does not hold).
+inline double front_distance(const double* fb, const double p[3]) {
+  if (!(fb[8] < std::numeric_limits<double>::infinity())) return -std::numeric_limits<double>::infinity();
+  const double r[3] = {p[0] - fb[4], p[1] - fb[5], p[2] - fb[6]};
+  if (fb[8] == 0.0) return dot3(fb, p) - fb[3];  // a flat parallelogram
+  return dot3(fb, p) - fb[3] - fb[8] * (std::sqrt(dot3(r, r)) + fb[7]);
+}
 }  // namespace
 
 double project_on_quad(const double X[4][3], const double p[3], double& xi, double& eta,
@@ -256,7 +338,17 @@ std::vector<double> NodeToSurface::segment_area() const {
 }
 
 bool NodeToSurface::need_build(const PointView& sv, const PointView& mv, const solver::StepContext& ctx) {
-  if (cstart_.empty() || slave_->ordering() != ordering_b_) return true;
+  if (cstart_.empty()) return true;
+  if (slave_->ordering() != ordering_b_) {
+    // SPH bodies report every neighbour-list rebuild as a possible re-sort;
+    // the storage is re-sorted only at some of them: the lists stay valid
+    // while the particles' build ids sit where they sat at the build
+    const auto* sp = dynamic_cast<const SPHPoints*>(slave_.get());
+    if (!sp || ids_b_.empty()) return true;
+    const auto& id = sp->sph()->particles().id;
+    if (id.size() < ids_b_.size() || !std::equal(ids_b_.begin(), ids_b_.end(), id.begin())) return true;
+    ordering_b_ = slave_->ordering();
+  }
   auto scan = [](const PointView& pv, const std::vector<int64_t>& sub, const std::vector<double>& xb,
                  double& disp, double& vmax) {
     const bool all = sub.empty();
@@ -296,6 +388,10 @@ void NodeToSurface::build(const PointView& sv, const PointView& mv, double lag_s
   const auto t0 = clock_t_::now();
   ++n_builds;
   ordering_b_ = slave_->ordering();
+  if (const auto* sp = dynamic_cast<const SPHPoints*>(slave_.get())) {
+    const auto& id = sp->sph()->particles().id;
+    ids_b_.assign(id.begin(), id.begin() + static_cast<std::ptrdiff_t>(std::min(id.size(), sv.n)));
+  }
   const bool all = sl_.empty();
   const std::size_t ns = all ? sv.n : sl_.size();
   xs_b_.resize(3 * ns);
@@ -426,6 +522,12 @@ void NodeToSurface::build(const PointView& sv, const PointView& mv, double lag_s
     }
     cseg_.insert(cseg_.end(), tq[t].begin(), tq[t].end());
   }
+  // the segments in some list: apply() prepares only these
+  std::vector<char> used(nq_, 0);
+  for (const int32_t q : cseg_) used[q] = 1;
+  seg_active_.clear();
+  for (std::size_t q = 0; q < nq_; ++q)
+    if (used[q]) seg_active_.push_back(static_cast<int32_t>(q));
   n_candidate_points = cpt_.size();
   n_candidate_pairs = cseg_.size();
   search_seconds += since(t0);
@@ -451,7 +553,8 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
   // per evaluation rather than once per candidate pair
   segx_.resize(12 * nq_);
   segbox_.resize(6 * nq_);
-  for (std::size_t q = 0; q < nq_; ++q) {
+  segfront_.resize(kFront * nq_);
+  for (const int32_t q : seg_active_) {
     double* X = &segx_[12 * q];
     double* b = &segbox_[6 * q];
     for (int d = 0; d < 3; ++d) { b[d] = 1e300; b[3 + d] = -1e300; }
@@ -463,6 +566,7 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
         b[3 + d] = std::max(b[3 + d], X[3 * a + d]);
       }
     }
+    front_bound(reinterpret_cast<const double(*)[3]>(X), &segfront_[kFront * q]);
   }
   double F0 = 0, F1 = 0, F2 = 0, M0 = 0, M1 = 0, M2 = 0, wn = 0, wd = 0, wf = 0, st = 0, ar = 0;
   double pmax = 0.0, kmax = 0.0;
@@ -471,7 +575,10 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
   const auto& cc = moment_center;
   int nth = 1;
 #ifdef SNOWTIRE_HAVE_OPENMP
-  if (np >= 256) nth = omp_get_max_threads();
+  // a team only for long lists: a tire's few thousand points, evaluated at
+  // every FE substep, take about a millisecond, which a fork and join on a
+  // busy machine can exceed
+  if (np >= 4096) nth = omp_get_max_threads();
 #endif
   if (hits_.size() < static_cast<std::size_t>(nth)) hits_.resize(nth);
   for (int t = 0; t < nth; ++t) hits_[t].clear();
@@ -486,7 +593,7 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
     tid = omp_get_thread_num();
 #endif
     std::vector<Hit>& H = hits_[tid];
-    std::vector<std::pair<double, int64_t>> order;  // (squared distance to the box, list position)
+    std::vector<std::pair<double, int64_t>> order;  // (distance bound, list position)
     order.reserve(64);
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < np; ++k) {
@@ -494,8 +601,11 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
       double* u = &spring[3 * i];
       double p[3];
       for (int d = 0; d < 3; ++d) p[d] = sv.x[3 * i + d] + sv.v[3 * i + d] * lag_s;
-      // the candidates within reach, nearest box first (stable: list order on ties)
+      const double margin = 1e-12 * (1.0 + std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])}));
+      // the candidates within reach (the reach test of a scan of the list);
+      // clear: p lies in front of every one of them by more than r_c
       order.clear();
+      bool clear = true;
       for (int64_t e = cstart_[k]; e < cstart_[k + 1]; ++e) {
         const int32_t q = cseg_[e];
         const double* b = &segbox_[6 * q];
@@ -503,31 +613,31 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
         if (p[0] < b[0] - reach || p[0] > b[3] + reach || p[1] < b[1] - reach ||
             p[1] > b[4] + reach || p[2] < b[2] - reach || p[2] > b[5] + reach)
           continue;
-        double d2 = 0.0;
-        for (int d = 0; d < 3; ++d) {
-          const double below = b[d] - p[d], above = p[d] - b[3 + d];
-          const double t = below > 0.0 ? below : (above > 0.0 ? above : 0.0);
-          d2 += t * t;
-        }
-        order.emplace_back(d2, e);
+        if (clear) clear = front_distance(&segfront_[kFront * q], p) > rc + margin;
+        order.emplace_back(0.0, e);
       }
+      if (clear) {  // no contact, whichever is nearest (or none is in reach)
+        u[0] = u[1] = u[2] = 0.0;
+        continue;
+      }
+      for (auto& oe : order) oe.first = distance_bound(&segbox_[6 * cseg_[oe.second]],
+                                                        &segfront_[kFront * cseg_[oe.second]], p);
       for (std::size_t a = 1; a < order.size(); ++a) {  // insertion sort: short lists
         const auto key = order[a];
         std::size_t b = a;
         for (; b > 0 && order[b - 1].first > key.first; --b) order[b] = order[b - 1];
         order[b] = key;
       }
-      // nearest segment: the smallest distance, the earliest in the list on a
-      // tie (what a scan of the list in order keeps).  A segment lies inside
-      // its box, so once the box is farther than the best distance (plus a
-      // margin far above round-off) neither it nor any later one can win.
-      const double margin = 1e-12 * (1.0 + std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])}));
+      // nearest segment, tried in the order of a lower bound on the distance:
+      // the smallest distance, the earliest in the list on a tie (what a scan
+      // of the list in order keeps).  Once the bound exceeds the best
+      // distance (plus a margin far above round-off) no later one can win.
       double best = std::numeric_limits<double>::infinity(), bxi = 0, beta = 0, bsd = 0;
       double bc[3] = {0, 0, 0}, bn[3] = {0, 0, 1};
       int32_t bq = -1;
       int64_t be = -1;
       for (const auto& oe : order) {
-        if (bq >= 0 && std::sqrt(oe.first) > best + margin) break;
+        if (bq >= 0 && oe.first > best + margin) break;
         const int64_t e = oe.second;
         const int32_t q = cseg_[e];
         const double(*X)[3] = reinterpret_cast<const double(*)[3]>(&segx_[12 * q]);

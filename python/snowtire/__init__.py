@@ -5,13 +5,13 @@ SI units everywhere (m, kg, s, N, Pa); stresses tension-positive inside.
 from . import _core, fem, material_point, pavement, tire
 from ._core import DivergenceError
 from ._validate import InputError
+from .handles import BodyHandle, ContactHandle, Wall
 from .io import HistoryWriter, ParticleSeriesWriter, read_history
 from .materials import ElasticMaterial, SnowMaterial
-from .handles import BodyHandle, ContactHandle, Wall
 from .scene import Scene
 from .simulation import Simulation
-from .views import FEView, RigidView, SnowView
 from .sph import SnowBed, SPHSettings, kernel_dwdr, kernel_value, lattice
+from .views import FEView, RigidView, SnowView
 
 __version__ = "0.1.0"
 

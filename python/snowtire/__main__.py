@@ -86,14 +86,16 @@ def demo(out: Path, spacing: float = 0.01, duration: float = 0.06, speed: float 
 
 
 def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
-        deflection: float = 0.022, speed: float = 0.2) -> dict:
+        deflection: float = 0.022, speed: float = 0.2, road: str = "plate") -> dict:
     """Radial stiffness rig of the 175/65R14 (paper Fig. 5): prints the secant
     stiffness at the rated load and writes the curve to ``out/radial_stiffness.csv``
     (deflection m, force N, contact area m^2, mean pressure Pa) and the whole
-    record to ``out/radial_stiffness.h5`` (``RigResult.save``).
+    record to ``out/radial_stiffness.h5`` (``RigResult.save``: the histories with
+    units and the configuration, the format of every run; ``snowtire.read_history``).
 
     Args: resolution (mesh refinement; 0.5 = 2,170 hexes, ~30 s on 2 cores),
-    pressure (Pa), deflection (m), speed (m/s).  Returns the summary dict.
+    pressure (Pa), deflection (m), speed (m/s), road ("plate": a rigid plane;
+    "surface": a rigid pavement in node-to-surface contact).  Returns the summary dict.
     """
     import numpy as np
 
@@ -101,9 +103,9 @@ def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
     from .tire.rigs import radial_stiffness
 
     mesh = build_tire_mesh(TIRE_175_65R14, resolution=resolution)
-    r = radial_stiffness(mesh, pressure, deflection=deflection, speed=speed)
+    r = radial_stiffness(mesh, pressure, deflection=deflection, speed=speed, road=road)
     rated = TIRE_175_65R14.rated_load * 9.81
-    summary = {"elements": mesh.n_elements, "pressure_Pa": pressure,
+    summary = {"elements": mesh.n_elements, "pressure_Pa": pressure, "road": road,
                "rated_load_N": rated, "wall_time_s": r.info["wall_time"],
                "radius_growth": r.info["radius_growth"]}
     if r.force.max() >= rated:
@@ -135,9 +137,11 @@ def main(argv=None) -> int:
     r.add_argument("--pressure", type=float, default=220e3, help="inflation pressure (Pa)")
     r.add_argument("--deflection", type=float, default=0.022, help="plate travel (m)")
     r.add_argument("--speed", type=float, default=0.2, help="plate speed (m/s)")
+    r.add_argument("--road", default="plate", choices=["plate", "surface"],
+                   help="rigid plane, or rigid pavement in node-to-surface contact")
     args = p.parse_args(argv)
     if args.cmd == "rig":
-        rig(args.out, args.resolution, args.pressure, args.deflection, args.speed)
+        rig(args.out, args.resolution, args.pressure, args.deflection, args.speed, args.road)
         return 0
     if args.cmd in (None, "demo"):
         out = getattr(args, "out", Path("results"))

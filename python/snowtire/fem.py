@@ -293,8 +293,14 @@ class FESettings:
 
 class FEBody:
     """FE body from nodes (N,3), hexes (E,8, VTK order), material index (E,),
-    fibre (E,3) and a list of materials.  ``core`` is the C++ body to add to a
-    ``_core.Stepper``; x, v, f, f_ext, stress are zero-copy numpy views."""
+    fibre (E,3) and a list of materials.
+
+    Run it in a ``snowtire.Simulation`` (``sim.add_fe_body(body, name)``).  Its
+    state is read through ``view`` (``snowtire.views.FEView``: positions,
+    velocities, forces, external_forces, masses, stress, jacobian, ...,
+    zero-copy numpy views in SI units) and ``energies()``; loads and
+    constraints are set with ``prescribe``, ``set_pressure`` and ``set_rigid``.
+    ``core`` is the C++ body (low-level access, e.g. in tests)."""
 
     def __init__(self, nodes, hexes, material_index, materials, fibre=None,
                  settings: FESettings | None = None):
@@ -314,6 +320,8 @@ class FEBody:
             fibre = np.tile([1.0, 0.0, 0.0], (hexes.shape[0], 1))
         fibre = finite_array("fibre", fibre, (3,))
         self.materials = list(materials)
+        self.material_index = mi
+        self.hexes = hexes
         self.settings = settings or FESettings()
         p = _core.FEParams()
         p.hourglass_coefficient = self.settings.hourglass_coefficient
@@ -329,9 +337,44 @@ class FEBody:
         except ValueError as e:
             raise InputError(str(e)) from None
 
-    def __getattr__(self, name):
-        # x, v, f, f_ext, mass, x0, stress, volume0, jacobian, dt_element0, energies...
-        return getattr(self.core, name)
+    @property
+    def view(self):
+        """Documented numpy views of the nodes and elements (``snowtire.views.FEView``)."""
+        from .views import FEView
+        return FEView(self.core)
+
+    def boundary_faces(self) -> np.ndarray:
+        """(F, 4) faces used by exactly one hex, outward ordered (node ids)."""
+        from .tire.mesh import boundary_faces
+        return boundary_faces(self.hexes)
+
+    def face_elements(self, faces) -> np.ndarray:
+        """(F,) the element that owns each boundary face (node ids (F, 4))."""
+        from .tire.mesh import HEX_FACES
+        allf = np.sort(self.hexes[:, HEX_FACES].reshape(-1, 4), axis=1)
+        key = {tuple(r): k // 6 for k, r in enumerate(allf)}
+        return np.array([key[tuple(r)] for r in np.sort(np.asarray(faces), axis=1)], dtype=np.int64)
+
+    def bulk_moduli(self) -> np.ndarray:
+        """(E,) small-strain bulk modulus of each element's material (Pa)."""
+        k = []
+        for m in self.materials:
+            if isinstance(m, YeohMaterial):
+                k.append(m.bulk)
+            elif isinstance(m, OrthotropicMaterial):
+                k.append(1.0 / float(np.sum(m.compliance()[:3, :3])))
+            else:
+                k.append(np.nan)
+        return np.asarray(k)[self.material_index]
+
+    def evaluate(self) -> None:
+        """Evaluate the nodal forces, element stresses and energies at the current
+        positions without stepping (pressure at t = 0); read them from ``view``."""
+        self.core.evaluate()
+
+    def stable_dt(self) -> float:
+        """The body's stable time step at its current state (s), mass scaling included."""
+        return self.core.stable_dt()
 
     def energies(self) -> dict:
         """Energies (J): kinetic, internal (strain), hourglass, damping (dissipated

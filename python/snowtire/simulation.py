@@ -19,8 +19,14 @@ import numpy as np
 
 from . import _core
 from ._validate import InputError, non_negative, positive, vector
-from .handles import (BodyHandle, ContactHandle, Wall, _SymmetryPlaneCore, contact_dict,
-                      friction_defaults)
+from .handles import (
+    BodyHandle,
+    ContactHandle,
+    Wall,
+    _SymmetryPlaneCore,
+    contact_dict,
+    friction_defaults,
+)
 from .sph import SnowBed
 from .views import FEView, RigidView, SnowView
 

@@ -73,7 +73,7 @@ class FETire:
 
     @property
     def core(self):
-        """The C++ body (add it to a ``_core.Stepper``)."""
+        """The C++ body (low-level access; run the tire with ``Simulation.add_tire``)."""
         return self.body.core
 
     def inflate(self, pressure: float, ramp_time: float = 0.02, start_time: float = 0.0):
@@ -125,9 +125,11 @@ class FETire:
         return area
 
     def footprint(self, plate) -> dict:
-        """Contact patch against a ``_core.FEPlaneContact``: area (m^2, tributary
-        area of the nodes carrying load), mean pressure (Pa), normal force (N),
-        length (m, along x) and width (m, along y) of the loaded nodes."""
+        """Contact patch against a rigid plane on the tire (``Simulation.add_plane(...,
+        body="tire")``: its Wall handle or the handle's ``core``): area (m^2,
+        tributary area of the nodes carrying load), mean pressure (Pa), normal
+        force (N), length (m, along x) and width (m, along y) of the loaded nodes."""
+        plate = getattr(plate, "core", plate)
         fn = np.asarray(plate.normal_force)
         nodes = np.asarray(plate.nodes)
         on = fn > 0.0

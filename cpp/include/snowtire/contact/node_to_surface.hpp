@@ -3,11 +3,16 @@
 // contact thickness, FE nodes) act against a master surface of bilinear
 // quads (an FE body's outer faces, a rigid surface).
 //
-//   Search: the master segments' boxes, inflated by r_c + skin + depth, are
-//     bucketed into a uniform grid; each slave point collects the segments
-//     whose box holds it.  The lists are rebuilt when the slave points plus
-//     the master nodes have moved more than the skin since the last build
-//     (or the SPH storage was re-sorted).  O(N), parallel.
+//   Search: the master segments' boxes, inflated by max(r_c, depth) + skin,
+//     are bucketed into a uniform grid; each slave point collects the
+//     segments whose box holds it.  The lists are rebuilt when the slave
+//     points plus the master nodes have moved more than the skin since the
+//     last build (or the SPH storage was re-sorted: the particles' build ids
+//     moved).  O(N), parallel.  An evaluation tries a point's candidates in
+//     reach nearest-bound first and stops once a lower bound on the distance
+//     exceeds the best; a point in front of all of them by more than r_c
+//     (a bound on the signed distance) is skipped unprojected.  Both are
+//     exact: the same segment wins as in a scan of the whole list.
 //   Projection: closest point on each candidate bilinear quad by Newton on
 //     (xi, eta); outside the parameter square the closest point on the four
 //     edges (straight lines) is taken, which handles edges and corners.  The
@@ -109,18 +114,21 @@ class NodeToSurface : public solver::Interaction {
   // state at the last build
   std::vector<double> xs_b_, xm_b_;
   long long ordering_b_ = -1;
+  std::vector<int64_t> ids_b_;     // SPH slaves: the particles' build ids at the build
   double offset_b_ = 0.0;          // vmax * lag of both sides at the build (m)
   long long steps_s_ = -1, steps_m_ = -1;
   double disp_s_ = 0.0, vmax_s_ = 0.0, disp_m_ = 0.0, vmax_m_ = 0.0;
-  // scratch of apply(): predicted segment nodes (12 per segment) and their
-  // boxes (lo, hi), and the accepted contacts per thread (master side)
+  // scratch of apply(): predicted segment nodes (12 per segment), their
+  // boxes (lo, hi) and front-distance bounds, and the accepted contacts per
+  // thread (master side)
   struct Hit {
     int32_t q;
     double N[4];
     double f[3];
     double fn;
   };
-  std::vector<double> segx_, segbox_;
+  std::vector<double> segx_, segbox_, segfront_;
+  std::vector<int32_t> seg_active_;  // segments in some candidate list (the last build)
   std::vector<std::vector<Hit>> hits_;
 };
 
