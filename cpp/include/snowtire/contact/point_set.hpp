@@ -56,14 +56,17 @@ class SPHPoints : public PointSet {
   std::shared_ptr<sph::SPHBody> b_;
 };
 
-class FEPoints : public PointSet {
+// FE nodes or rigid-surface nodes: both store x, v, mass and a nodal force
+// array f, and are never re-sorted.
+template <class B>
+class NodePoints : public PointSet {
  public:
-  explicit FEPoints(std::shared_ptr<fem::FEBody> b) : b_(std::move(b)) {}
+  NodePoints(std::shared_ptr<B> b, std::string kind) : b_(std::move(b)), kind_(std::move(kind)) {}
   PointView view() override {
     return {b_->n_nodes(), b_->x.data(), b_->v.data(), b_->mass.data(), b_->f.data(), false, nullptr};
   }
   const solver::Body* body() const override { return b_.get(); }
-  std::string kind() const override { return "fem"; }
+  std::string kind() const override { return kind_; }
   int add_history(int stride) override {
     hist_.emplace_back(b_->n_nodes() * static_cast<std::size_t>(stride), 0.0);
     return static_cast<int>(hist_.size()) - 1;
@@ -71,26 +74,8 @@ class FEPoints : public PointSet {
   double* history(int slot) override { return hist_[slot].data(); }
 
  private:
-  std::shared_ptr<fem::FEBody> b_;
-  std::vector<std::vector<double>> hist_;
-};
-
-class RigidPoints : public PointSet {
- public:
-  explicit RigidPoints(std::shared_ptr<fem::RigidSurface> b) : b_(std::move(b)) {}
-  PointView view() override {
-    return {b_->n_nodes(), b_->x.data(), b_->v.data(), b_->mass.data(), b_->f.data(), false, nullptr};
-  }
-  const solver::Body* body() const override { return b_.get(); }
-  std::string kind() const override { return "rigid"; }
-  int add_history(int stride) override {
-    hist_.emplace_back(b_->n_nodes() * static_cast<std::size_t>(stride), 0.0);
-    return static_cast<int>(hist_.size()) - 1;
-  }
-  double* history(int slot) override { return hist_[slot].data(); }
-
- private:
-  std::shared_ptr<fem::RigidSurface> b_;
+  std::shared_ptr<B> b_;
+  std::string kind_;
   std::vector<std::vector<double>> hist_;
 };
 
