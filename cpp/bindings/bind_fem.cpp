@@ -147,6 +147,13 @@ void bind_fem(py::module_& m) {
       .def_readwrite("rigid_load", &FEBody::rigid_load)
       .def_readonly("rigid_reaction", &FEBody::rigid_reaction)
       .def_readonly("rigid_tire_force", &FEBody::rigid_tire_force)
+      .def_readwrite("rigid_damping", &FEBody::rigid_damping,
+                     "Dashpots on the free rigid DOFs (N s/m, N m s/rad); their force is in rigid_reaction.")
+      .def_readonly("rigid_reaction_impulse", &FEBody::rigid_reaction_impulse,
+                    "Running sum of rigid_reaction * dt_kick (N s, N m s): interval means.")
+      .def_readonly("rigid_tire_force_impulse", &FEBody::rigid_tire_force_impulse,
+                    "Running sum of rigid_tire_force * dt_kick (N s, N m s).")
+      .def_readonly("rigid_elapsed", &FEBody::rigid_elapsed, "Sum of dt_kick of the rigid updates (s).")
       .def_readonly("rigid_center", &FEBody::rigid_center)
       .def_property_readonly("rigid_rotation", [](const FEBody& b) { return to_np(b.rigid_rotation); })
       .def("clear_prescribed", &FEBody::clear_prescribed);

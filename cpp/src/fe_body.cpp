@@ -597,16 +597,21 @@ void FEBody::integrate_rigid(double dt_kick, double dt, double& wext, double& ek
       vnew[d] = rigid_velocity[d];
       rigid_reaction[d] = -load[d];
     } else {
-      vnew[d] = (vold[d] * dm + dt_kick * (load[d] + rigid_load[d]) / inertia[d]) / dp;
-      rigid_reaction[d] = rigid_load[d];
+      // mass damping and the dashpot both centred (trapezoidal in v)
+      const double c = 0.5 * rigid_damping[d] * dt_kick / inertia[d];
+      vnew[d] = (vold[d] * (dm - c) + dt_kick * (load[d] + rigid_load[d]) / inertia[d]) / (dp + c);
+      rigid_reaction[d] = rigid_load[d] - rigid_damping[d] * 0.5 * (vold[d] + vnew[d]);
     }
     rigid_tire_force[d] = load[d];
+    rigid_reaction_impulse[d] += rigid_reaction[d] * dt_kick;
+    rigid_tire_force_impulse[d] += load[d] * dt_kick;
     wreact += rigid_reaction[d] * vnew[d] * dt;
     rigid_velocity[d] = vnew[d];
     const double vn = 0.5 * (vold[d] + vnew[d]);
     if (d < 3) ekn += 0.5 * rigid_extra_mass_ * vn * vn;
     else ekn += 0.5 * rigid_extra_inertia_[d - 3] * vn * vn;
   }
+  rigid_elapsed += dt_kick;
   wext += wreact + (Fo.dot(Vec3(vnew[0], vnew[1], vnew[2])) + Mo.dot(Vec3(vnew[3], vnew[4], vnew[5]))) * dt;
   // exact rigid update: c += V dt, R = exp(omega dt) R, x_i = c + R r0_i
   const Vec3 w(vnew[3], vnew[4], vnew[5]);

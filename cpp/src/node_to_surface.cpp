@@ -126,7 +126,7 @@ inline double front_distance(const double* fb, const double p[3]) {
 }  // namespace
 
 double project_on_quad(const double X[4][3], const double p[3], double& xi, double& eta,
-                       double c[3], double n[3], double& sd) {
+                       double c[3], double n[3], double& sd, double lateral_tol) {
   double x[3], xs[3], xt[3];
   double xst[3];
   for (int d = 0; d < 3; ++d) xst[d] = 0.25 * (X[0][d] - X[1][d] + X[2][d] - X[3][d]);
@@ -191,6 +191,13 @@ double project_on_quad(const double X[4][3], const double p[3], double& xi, doub
   const double r[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
   const double dist = std::sqrt(best), rn = dot3(r, nf);
   if (rn >= 0.0 && dist > 0.0) {  // in front of the surface: along the line to the edge
+    for (int d = 0; d < 3; ++d) n[d] = r[d] / dist;
+    sd = dist;
+  } else if (dist * dist - rn * rn > lateral_tol * lateral_tol) {
+    // behind the face's plane but beyond its edge by more than lateral_tol:
+    // not a penetration of this segment (a point outside the body below a
+    // neighbouring, turned face: a tire shoulder, a lug side); measured
+    // like a point in front, so only |p - c| < r_c makes it a contact
     for (int d = 0; d < 3; ++d) n[d] = r[d] / dist;
     sd = dist;
   } else {                        // behind it: along the face normal
@@ -575,10 +582,11 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
   const auto& cc = moment_center;
   int nth = 1;
 #ifdef SNOWTIRE_HAVE_OPENMP
-  // a team only for long lists: a tire's few thousand points, evaluated at
-  // every FE substep, take about a millisecond, which a fork and join on a
-  // busy machine can exceed
-  if (np >= 4096) nth = omp_get_max_threads();
+  // a team only for lists long enough to pay for the fork and join: the
+  // snow under a tire (about 2,000 candidates at 10 mm spacing) takes about
+  // 1.4 ms per evaluation on one thread, evaluated at every FE substep, and
+  // was 37 % of the reduced drive's wall time run serially
+  if (np >= 1024) nth = omp_get_max_threads();
 #endif
   if (hits_.size() < static_cast<std::size_t>(nth)) hits_.resize(nth);
   for (int t = 0; t < nth; ++t) hits_[t].clear();
@@ -642,7 +650,7 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
         const int32_t q = cseg_[e];
         const double(*X)[3] = reinterpret_cast<const double(*)[3]>(&segx_[12 * q]);
         double xi, eta, c[3], n[3], sd;
-        const double dist = project_on_quad(X, p, xi, eta, c, n, sd);
+        const double dist = project_on_quad(X, p, xi, eta, c, n, sd, lateral_tol(q));
         if (dist < best || (dist == best && e < be)) {
           best = dist; bq = q; be = e; bxi = xi; beta = eta; bsd = sd;
           for (int d = 0; d < 3; ++d) { bc[d] = c[d]; bn[d] = n[d]; }
@@ -707,6 +715,13 @@ void NodeToSurface::apply(const solver::StepContext& ctx) {
     }
   force = {F0, F1, F2};
   moment = {M0, M1, M2};
+  const double dk = ctx.dt_kick;
+  for (int d = 0; d < 3; ++d) {
+    impulse[d] += force[d] * dk;
+    moment_impulse[d] += moment[d] * dk;
+  }
+  area_time += ar * dk;
+  elapsed += dk;
   n_contacts = nc;
   n_capped = ncap;
   area = ar;
@@ -733,7 +748,7 @@ std::array<double, 4> NodeToSurface::overlap(double tol) {
       for (int a = 0; a < 4; ++a)
         for (int d = 0; d < 3; ++d) X[a][d] = mv.x[3 * quads_[4 * q + a] + d];
       double xi, eta, c[3], n[3], sd;
-      const double dist = project_on_quad(X, &sv.x[3 * i], xi, eta, c, n, sd);
+      const double dist = project_on_quad(X, &sv.x[3 * i], xi, eta, c, n, sd, lateral_tol(q));
       if (dist < best) { best = dist; bsd = sd; bq = q; }
     }
     if (bq < 0) continue;

@@ -10,7 +10,15 @@ from .io import HistoryWriter, ParticleSeriesWriter, read_history
 from .materials import ElasticMaterial, SnowMaterial
 from .scene import Scene
 from .simulation import Simulation
-from .sph import SnowBed, SPHSettings, kernel_dwdr, kernel_value, lattice
+from .sph import (
+    SnowBed,
+    SPHSettings,
+    kernel_dwdr,
+    kernel_value,
+    lattice,
+    lattice_spacings,
+    road_bed,
+)
 from .views import FEView, RigidView, SnowView
 
 __version__ = "0.1.0"
@@ -25,6 +33,6 @@ __all__ = [
     "DivergenceError", "InputError", "SnowMaterial", "ElasticMaterial", "SnowBed", "SPHSettings",
     "Simulation", "Scene", "SnowView", "FEView", "RigidView", "Wall", "BodyHandle",
     "ContactHandle", "pavement", "HistoryWriter", "ParticleSeriesWriter", "read_history",
-    "kernel_value", "kernel_dwdr", "lattice", "material_point", "tire", "fem", "set_threads",
-    "__version__",
+    "kernel_value", "kernel_dwdr", "lattice", "lattice_spacings", "road_bed", "material_point",
+    "tire", "fem", "set_threads", "__version__",
 ]

@@ -1,11 +1,9 @@
-"""Command line: ``snowtire demo`` (the default job) runs a small snow demo on
-built-in defaults — a rigid plate pressed into a 3D Drucker-Prager snow bed —
-prints plate pressure and sinkage, and writes results (HDF5 history with
-units and config, ParaView particle series).
-
-Until the tire and contact exist this is the package's main job.
-``snowtire rig`` runs the radial stiffness rig of the 175/65R14 (paper
-Fig. 5) and writes the force-deflection curve.
+"""Command line: ``snowtire drive`` (the main job) drives the 600-12 tire over
+a snow bed on built-in defaults (a reduced version of paper section 4), prints
+steady traction, sinkage and adhesion coefficient with units, and writes the
+results file and a ParaView series.  ``snowtire demo`` presses a rigid plate
+into a snow bed; ``snowtire rig`` runs the radial stiffness rig of the
+175/65R14 (paper Fig. 5) and writes the force-deflection curve.
 """
 from __future__ import annotations
 
@@ -124,6 +122,94 @@ def rig(out: Path, resolution: float = 0.5, pressure: float = 220e3,
     return summary
 
 
+def drive(args) -> dict:
+    """Run ``snowtire drive`` from parsed options; prints the steady figures and
+    returns DriveResult.summary()."""
+    import math
+
+    from .drive import DriveConfig, run_drive
+
+    slip = None if args.free_rolling else args.slip
+    cfg = DriveConfig(tread=args.tread, tread_height=args.tread_height * 1e-3, load=args.load,
+                      pressure=args.pressure * 1e3, depth=args.depth * 1e-3, slip=slip,
+                      slip_definition=args.slip_definition, speed=args.speed,
+                      resolution=args.resolution, spacing=args.spacing * 1e-3,
+                      steady_time=args.duration * 1e-3, radius=args.radius)
+    cfg.validate()
+    print(f"snowtire drive: 600-12 tire, {cfg.tread} tread {args.tread_height:g} mm, "
+          f"{cfg.pressure / 1e3:g} kPa, load {cfg.load:g} N, {cfg.speed:g} m/s, "
+          + (f"slip {cfg.slip:g} ({cfg.slip_definition})" if slip is not None else "free rolling")
+          + f"; snow {cfg.depth * 1e3:g} mm at {cfg.spacing * 1e3:g} mm spacing; "
+          f"{cfg.duration * 1e3:g} ms simulated")
+    r = run_drive(cfg, out=args.out, quiet=False, progress=not args.no_progress)
+    st = r.steady
+    info = r.info
+
+    def line(name, key, unit, scale=1.0):
+        m = st[key]
+        se = "n/a" if math.isnan(m.se) else f"{m.se * scale:.3g}"
+        print(f"  {name:<26} {m.mean * scale:10.4g} {unit:<4} (SE {se}, {m.n_batches} batches)")
+
+    w = st["net_traction"].window
+    print(f"steady means over {w[0] * 1e3:.1f}-{w[1] * 1e3:.1f} ms "
+          "(standard errors from batch means over whole lug passages):")
+    line("net traction (drawbar pull)", "net_traction", "N")
+    line("gross traction (torque/R)", "gross_traction", "N")
+    line("motion resistance", "motion_resistance", "N")
+    line("vertical contact force", "vertical_force", "N")
+    line("sinkage", "sinkage", "mm", 1e3)
+    line("adhesion coefficient mu_L", "adhesion", "-")
+    line("rim torque", "rim_torque", "N m")
+    print(f"  {'rut depth':<26} {r.rut.get('mean_depth', float('nan')) * 1e3:10.4g} mm")
+    print(f"  {'effective radius':<26} {info['radius'] * 1e3:10.4g} mm ({info['radius_kind']})")
+    steps = ", ".join(f"{n} {info['steps'][n]} x {info['dt_s'][n]:.3g} s"
+                      for n in info["steps"] if n != "pavement")
+    print(f"steps: {steps}; wall time {info['wall_time_s']:.1f} s")
+    if args.out is not None:
+        print(f"results: {args.out / 'drive.h5'} (series with units, steady means, rut profile, "
+              f"config); ParaView: {args.out / 'paraview' / 'snow.pvd'}, "
+              f"{args.out / 'paraview' / 'tire.pvd'}")
+    return r.summary()
+
+
+def _drive_parser(sub):
+    from .drive import DriveConfig
+    d = DriveConfig()
+    p = sub.add_parser(
+        "drive", help="tire-on-snow drive, reduced defaults (the main job)",
+        description="Drive the 600-12 tire over an SPH snow bed on a rigid pavement (paper "
+                    "section 4, reduced resolution) and print steady traction, sinkage and "
+                    "adhesion coefficient.  Units are in each option's help.")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    p.add_argument("--tread", default=d.tread, choices=["polished", "radial", "s_shape"],
+                   help="tread pattern (paper section 4.2.1)")
+    p.add_argument("--tread-height", type=float, default=d.tread_height * 1e3,
+                   help="lug height (mm; paper 0, 8, 17)")
+    p.add_argument("--load", type=float, default=d.load,
+                   help="wheel load (N): total vertical force on the ground, tire and rim "
+                        "weight included (paper 4535)")
+    p.add_argument("--pressure", type=float, default=d.pressure / 1e3,
+                   help="inflation gauge pressure (kPa; paper 250)")
+    p.add_argument("--depth", type=float, default=d.depth * 1e3, help="snow depth (mm; paper 37.5)")
+    p.add_argument("--slip", type=float, default=d.slip,
+                   help="slip ratio (-; default 0.2, driving definition 1 - v/(omega R))")
+    p.add_argument("--slip-definition", default=d.slip_definition, choices=["driving", "sae"],
+                   help="driving: S = 1 - v/(omega R); sae: S = (omega R - v)/v")
+    p.add_argument("--free-rolling", action="store_true",
+                   help="free rolling: zero rim torque, spin free (ignores --slip)")
+    p.add_argument("--radius", default="rolling", choices=["rolling", "unloaded"],
+                   help="R of the slip: free-rolling effective radius on bare pavement "
+                        "(computed once and cached) or the unloaded radius")
+    p.add_argument("--speed", type=float, default=d.speed, help="forward speed (m/s; paper 8.33)")
+    p.add_argument("--resolution", type=float, default=d.resolution,
+                   help="tire mesh refinement (-; 1 = the default 6,480-hex mesh, 0.5 = 3,210)")
+    p.add_argument("--spacing", type=float, default=d.spacing * 1e3,
+                   help="snow particle spacing (mm; the paper's bed is about 7)")
+    p.add_argument("--duration", type=float, default=d.steady_time * 1e3,
+                   help="steady driving time (ms), after the settle and ramp phases")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="snowtire", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd")
@@ -139,7 +225,15 @@ def main(argv=None) -> int:
     r.add_argument("--speed", type=float, default=0.2, help="plate speed (m/s)")
     r.add_argument("--road", default="plate", choices=["plate", "surface"],
                    help="rigid plane, or rigid pavement in node-to-surface contact")
+    _drive_parser(sub)
     args = p.parse_args(argv)
+    if args.cmd == "drive":
+        from ._validate import InputError
+        try:
+            drive(args)
+        except InputError as e:
+            p.exit(2, f"snowtire drive: error: {e}\n")
+        return 0
     if args.cmd == "rig":
         rig(args.out, args.resolution, args.pressure, args.deflection, args.speed, args.road)
         return 0

@@ -51,7 +51,9 @@ class BodyHandle:
     name: its key in ``sim.bodies``; kind: "sph", "fem" or "rigid"; role: "snow",
     "tire", "pavement", "body" or "rigid" (sets the default friction of pairs);
     core: the C++ body; view: SnowView, FEView or RigidView; spacing: particle
-    spacing (m, SPH); surface: (F, 4) default contact surface (FE, rigid);
+    spacing (m, SPH); contact_thickness: default contact distance of its
+    particles (m, SPH: half the vertical cell); face_area: m^2 per particle
+    (SPH, reported contact area); surface: (F, 4) default contact surface (FE, rigid);
     owner: the Python FEBody / FETire it came from.
     """
 
@@ -61,6 +63,8 @@ class BodyHandle:
     core: object
     view: object
     spacing: float = 0.0
+    contact_thickness: float = 0.0
+    face_area: float = 0.0
     surface: object = None
     owner: object = None
     index: int = -1

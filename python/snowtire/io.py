@@ -76,6 +76,38 @@ class ParticleSeriesWriter:
         os.replace(tmp, self.pvd_path)
 
 
+class MeshSeriesWriter:
+    """An FE body's contact surface as a ParaView time series:
+    <dir>/<prefix>_NNNNN.vtu (quads, current positions) + <prefix>.pvd, with
+    point data displacement[m] and velocity[m/s]."""
+
+    def __init__(self, directory, handle, prefix: str | None = None):
+        self.handle = handle
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self.prefix = prefix or handle.name
+        self.frames: list[tuple[float, str]] = []
+        faces = np.asarray(handle.surface, dtype=np.int64)
+        self.nodes, inv = np.unique(faces.ravel(), return_inverse=True)
+        self.quads = inv.reshape(-1, 4)
+
+    pvd_path = ParticleSeriesWriter.pvd_path
+    _write_pvd = ParticleSeriesWriter._write_pvd
+
+    def write(self, sim) -> Path:
+        """Write one frame; returns its path."""
+        c = self.handle.core
+        x = np.asarray(c.x)[self.nodes]
+        point_data = {"displacement[m]": x - np.asarray(c.x0)[self.nodes],
+                      "velocity[m/s]": np.array(np.asarray(c.v)[self.nodes])}
+        fname = f"{self.prefix}_{len(self.frames):05d}.vtu"
+        meshio.write(self.directory / fname,
+                     meshio.Mesh(np.array(x), [("quad", self.quads)], point_data=point_data))
+        self.frames.append((sim.time, fname))
+        self._write_pvd()
+        return self.directory / fname
+
+
 class HistoryWriter:
     """Append the simulation's histories to an HDF5 file as the run goes.
 

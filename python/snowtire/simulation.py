@@ -119,8 +119,13 @@ class Simulation:
         self.bed, self.body = bed, core
         self.snow = SnowView(core, arrays["part"])
         self.min_spacing = min(p.spacing for p in bed.parts)
-        return self._add_body(BodyHandle(name, "sph", "snow", core, self.snow,
-                                         spacing=self.min_spacing))
+        # contact thickness: half the vertical cell (the bottom layer then sits
+        # exactly at contact on a floor at the block's base, whatever the
+        # exact-mass lattice did to the cell height); face area per particle
+        h = BodyHandle(name, "sph", "snow", core, self.snow, spacing=self.min_spacing)
+        h.contact_thickness = min(p.contact_thickness for p in bed.parts)
+        h.face_area = min(p.face_area for p in bed.parts)
+        return self._add_body(h)
 
     def add_fe_body(self, body, name: str | None = None, *, role: str = "body") -> BodyHandle:
         """Add an FE body (``snowtire.fem.FEBody``) or tire (``snowtire.tire.FETire``).
@@ -216,8 +221,9 @@ class Simulation:
                 segment.  Either is capped at the stability bound
                 bound_scale 1/2 min(m_s/dt_s^2, m_m/dt_m^2), with a warning.
             damping_ratio: normal contact damping, fraction of critical.
-            contact_distance: slave thickness r_c (m); default half the particle
-                spacing for SPH slaves, 0 for FE nodes.
+            contact_distance: slave thickness r_c (m); default half the vertical
+                particle cell for SPH slaves (half the spacing on a cubic lattice),
+                0 for FE nodes.
             skin, depth: search skin and deepest penetration treated as contact (m);
                 default a quarter and a half of the mean segment size.
             check_overlap: raise InputError if slave points start inside the master.
@@ -250,7 +256,7 @@ class Simulation:
         law.damping_ratio = non_negative("damping_ratio", damping_ratio)
         law.stiffness_scale = positive("stiffness_scale", stiffness_scale)
         if contact_distance is None:
-            law.contact_distance = 0.5 * s.spacing if s.kind == "sph" else 0.0
+            law.contact_distance = s.contact_thickness if s.kind == "sph" else 0.0
         else:
             law.contact_distance = non_negative("contact_distance", contact_distance, "m")
         prm = _core.NTSParams()
@@ -263,7 +269,7 @@ class Simulation:
             raise InputError(f"surface must have shape (F, 4) with F > 0, got {quads.shape}")
         if s.kind == "sph":
             sl = np.zeros(0, dtype=np.int64)
-            area = np.full(s.core.n, s.spacing ** (self.dim - 1))
+            area = np.full(s.core.n, s.face_area)
         else:
             sl = (np.unique(np.asarray(s.surface).ravel()) if slave_nodes is None
                   else np.asarray(slave_nodes, dtype=np.int64).reshape(-1))
@@ -335,7 +341,7 @@ class Simulation:
             raise InputError(f"friction_kinetic ({c.mu_kinetic}) must not exceed friction "
                              f"({c.mu_static})")
         c.decay = non_negative("decay", decay, "s/m")
-        default_rc = 0.5 * handle.spacing if handle.kind == "sph" else 0.0
+        default_rc = handle.contact_thickness if handle.kind == "sph" else 0.0
         c.contact_distance = (default_rc if contact_distance is None
                               else non_negative("contact_distance", contact_distance, "m"))
         c.stiffness_scale = positive("stiffness_scale", stiffness_scale)
@@ -364,7 +370,7 @@ class Simulation:
         default all).  Penalty k = stiffness_scale 1/2 m / dt^2 (the one
         convention of snowtire/contact/penalty.hpp; 0.2 is k = 0.1 m/dt^2, the
         value the wall validations ran at) acting within contact_distance (m;
-        default half the smallest particle spacing, 0 for FE nodes), Coulomb
+        default half the vertical particle cell, 0 for FE nodes), Coulomb
         friction mu = mu_k + (mu_s - mu_k) exp(-decay |v_t|) with mu_s = friction.
         """
         h = self._wall_points(body)

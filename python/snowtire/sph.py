@@ -4,11 +4,16 @@ Smoothing length as LS-DYNA defines it (paper Table 5): each part gets
 h0 = CSLH x (largest nearest-neighbour distance in the part), CSLH = 1.2; h
 then evolves with the velocity divergence, dh/dt = h div(v) / dim, clamped to
 [HMIN h0, HMAX h0] with HMIN = 0.2 (Table 5's "scaling factor") and HMAX = 2.0
-(LS-DYNA's default; the paper does not give it).
+(LS-DYNA's default; the paper does not give it).  A block whose box is not a whole
+number of spacings has per-axis spacings Delta_i (exact mass, see lattice_spacings);
+its nearest-neighbour distance would be min Delta_i, so it gets h0 = CSLH x its
+volume-equivalent spacing (prod Delta_i)^(1/dim) instead, which is Delta on a cubic
+lattice (cubic blocks keep the nearest-neighbour rule: h0 bit-for-bit as before).
 """
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -143,25 +148,67 @@ class SPHSettings:
         return asdict(self)
 
 
-def lattice(lower, upper, spacing: float, dim: int = 3) -> np.ndarray:
-    """Cell-centred cubic (square in 2D) lattice filling the box [lower, upper].
+# A box side within this relative round-off of a whole number of spacings counts as
+# that multiple: it keeps the spacing exactly (cubic lattices bit-for-bit as before),
+# and may be at most this much thinner than one spacing.
+_ROUND_OFF = 1e-12
+_AXES = "xyz"
 
-    Args:
-        lower, upper: box corners (m), length dim (3D) or 2 (2D) or 3 with z ignored.
-        spacing: lattice spacing Delta (m).
-    Returns:
-        (N, 3) positions (m); z = 0 in 2D.  Particles sit Delta/2 inside the faces,
-        so the box volume is exactly N Delta^dim.
-    """
-    positive("spacing", spacing, "m")
+
+def _box(lower, upper, dim: int) -> tuple[np.ndarray, np.ndarray]:
     lo = np.asarray(lower, float).reshape(-1)[:dim]
     hi = np.asarray(upper, float).reshape(-1)[:dim]
     if lo.size != dim or hi.size != dim or not np.all(np.isfinite(np.r_[lo, hi])):
         raise InputError(f"box corners must be {dim} finite numbers, got {lower!r}, {upper!r}")
     if np.any(hi <= lo):
         raise InputError(f"box upper corner {tuple(hi)} must exceed lower corner {tuple(lo)}")
-    counts = np.maximum(1, np.round((hi - lo) / spacing).astype(int))
-    axes = [lo[d] + spacing * (np.arange(counts[d]) + 0.5) for d in range(dim)]
+    return lo, hi
+
+
+def _cells(lo: np.ndarray, hi: np.ndarray, spacing: float, dim: int,
+           fields: tuple[str, ...] | None = None) -> tuple[list[int], tuple[float, ...]]:
+    """(cell counts n_i, spacings Delta_i) of the exact-volume lattice; see lattice_spacings."""
+    spacing = positive("spacing", spacing, "m")
+    counts, steps = [], []
+    for d in range(dim):
+        side = float(hi[d] - lo[d])
+        field_name = fields[d] if fields else f"{_AXES[d]} extent (upper[{d}] - lower[{d}])"
+        if side < spacing * (1.0 - _ROUND_OFF):
+            raise InputError(
+                f"{field_name} = {side:.6g} m is thinner than one spacing ({spacing:.6g} m): "
+                "a box must be at least one spacing thick along every axis; use a smaller "
+                "spacing or a thicker box")
+        n = max(1, int(math.floor(side / spacing + 0.5)))
+        counts.append(n)
+        steps.append(spacing if abs(n * spacing - side) <= _ROUND_OFF * side else side / n)
+    return counts, tuple(steps)
+
+
+def lattice_spacings(lower, upper, spacing: float, dim: int = 3) -> tuple[float, ...]:
+    """Per-axis spacings of the exact-volume lattice of the box [lower, upper].
+
+    Along each axis i of side L_i the box holds n_i = floor(L_i / spacing + 1/2) cells
+    (the nearest whole number, halves rounded up) of side Delta_i = L_i / n_i, so
+    the cells tile the box exactly: N prod(Delta_i) = prod(L_i).  Delta_i / spacing
+    lies in [0.75, 1.5) (n_i = 1: [1, 1.5); n_i >= 2: within 1/(2 n_i) of 1).  A side
+    within 1e-12 (relative) of a whole number of spacings keeps Delta_i = spacing
+    exactly, so cubic lattices are bit-for-bit those of the former rule.
+
+    Args:
+        lower, upper: box corners (m), dim values (a 2D box may give 3, z ignored).
+        spacing: nominal spacing Delta (m, > 0).
+    Returns:
+        (Delta_x, Delta_y[, Delta_z]) in m.
+    Raises:
+        InputError: bad corners, or a side thinner than one spacing
+            (L_i < Delta (1 - 1e-12)): such a box cannot hold one whole cell.
+    """
+    lo, hi = _box(lower, upper, dim)
+    return _cells(lo, hi, spacing, dim)[1]
+
+
+def _lattice_points(lo: np.ndarray, counts, spacings, dim: int) -> np.ndarray:
+    axes = [lo[d] + spacings[d] * (np.arange(counts[d]) + 0.5) for d in range(dim)]
     grid = np.meshgrid(*axes, indexing="ij")
     pts = np.stack([g.reshape(-1) for g in grid], axis=1)
     if dim == 2:
@@ -169,8 +216,42 @@ def lattice(lower, upper, spacing: float, dim: int = 3) -> np.ndarray:
     return pts
 
 
+def lattice(lower, upper, spacing: float, dim: int = 3) -> np.ndarray:
+    """Cell-centred lattice filling the box [lower, upper] exactly.
+
+    The per-axis spacings are lattice_spacings(lower, upper, spacing, dim): a side
+    that is a whole number of spacings keeps Delta (a cubic lattice, as before);
+    otherwise Delta_i = L_i / round(L_i / Delta).  Particles sit Delta_i / 2 inside
+    the faces, so the box volume is exactly N prod(Delta_i).
+
+    Args:
+        lower, upper: box corners (m), length dim (3D) or 2 (2D) or 3 with z ignored.
+        spacing: nominal lattice spacing Delta (m).
+    Returns:
+        (N, 3) positions (m); z = 0 in 2D.
+    Raises:
+        InputError: a side thinner than one spacing (see lattice_spacings).
+    """
+    lo, hi = _box(lower, upper, dim)
+    counts, steps = _cells(lo, hi, spacing, dim)
+    return _lattice_points(lo, counts, steps, dim)
+
+
 @dataclass
 class _Part:
+    """A group of particles of one material and motion.
+
+    spacing: nominal spacing (m): for a block its volume-equivalent spacing
+        volume^(1/dim) (= Delta on a cubic lattice), for a point set the spacing
+        given; used for the overlap check and, by Simulation, the SPH contact
+        thickness.
+    volume: volume of each particle (m^3; m^2 in 2D, per metre of depth):
+        mass = density x volume.
+    spacings: a block's per-axis spacings Delta_i (m), vertical last; None for a
+        point set.
+    lower, upper: a block's box corners (m, dim values), None for a point set.
+    """
+
     name: str
     material: object
     positions: np.ndarray
@@ -178,6 +259,29 @@ class _Part:
     velocity: np.ndarray
     kinematic: bool
     stress: np.ndarray
+    volume: float
+    spacings: tuple | None = None
+    lower: tuple | None = None
+    upper: tuple | None = None
+
+    @property
+    def min_spacing(self) -> float:
+        """Smallest lattice spacing (m): min Delta_i for a block, spacing otherwise."""
+        return min(self.spacings) if self.spacings else self.spacing
+
+    @property
+    def contact_thickness(self) -> float:
+        """Half the vertical cell (m): the gap between a block's top (bottom) particle
+        layer and its box's top (bottom) face; spacing / 2 for a point set."""
+        return 0.5 * (self.spacings[-1] if self.spacings else self.spacing)
+
+    @property
+    def face_area(self) -> float:
+        """Horizontal cell area (m^2; m in 2D): volume / vertical cell of a block,
+        spacing^(dim - 1) for a point set."""
+        if self.spacings:
+            return self.volume / self.spacings[-1]
+        return self.volume / self.spacing
 
 
 @dataclass
@@ -204,42 +308,85 @@ class SnowBed:
     def add_block(self, material, lower, upper, spacing: float, *, name: str | None = None,
                   velocity=(0.0, 0.0, 0.0), kinematic: bool = False,
                   geostatic_gravity: float | None = None, k0: float | None = None) -> _Part:
-        """Fill the box [lower, upper] (m) with a lattice of spacing (m).
+        """Fill the box [lower, upper] (m) with particles of nominal spacing (m); exact mass.
+
+        Along each axis the box side L_i is cut into n_i = round(L_i / spacing) equal
+        cells of Delta_i = L_i / n_i (lattice_spacings); one particle sits at each
+        cell centre, Delta_i / 2 inside the faces, with volume prod(Delta_i), so the
+        part's mass is exactly density x box volume.  A side that is a whole number of
+        spacings keeps Delta_i = spacing (a cubic lattice, as before).
 
         Args:
             material: SnowMaterial or ElasticMaterial.
             velocity: initial velocity (m/s).
             kinematic: particles keep their velocity (clamps, moving rigs).
             geostatic_gravity: if given (m/s^2, > 0), start from the geostatic state
-                sigma_v = -rho g depth below the block top, lateral k0 sigma_v.
+                sigma_v = -rho g depth below the box top (upper[vertical]), lateral
+                k0 sigma_v.
             k0: lateral ratio; default nu / (1 - nu) (elastic, VALIDATION A7).
+        Raises:
+            InputError: a box side thinner than one spacing (L_i < spacing), naming
+                the axis; a geostatic start outside the yield cone.
+        Warns:
+            UserWarning: a non-kinematic block with fewer than 4 particle layers
+                along the vertical axis (z in 3D, y in 2D).
         """
-        pts = lattice(lower, upper, spacing, self.dim)
+        return self._block(material, lower, upper, spacing, name=name, velocity=velocity,
+                           kinematic=kinematic, geostatic_gravity=geostatic_gravity, k0=k0)
+
+    def _block(self, material, lower, upper, spacing, *, name=None, velocity=(0.0, 0.0, 0.0),
+               kinematic=False, geostatic_gravity=None, k0=None, fields=None,
+               stacklevel=3) -> _Part:
+        lo, hi = _box(lower, upper, self.dim)
+        counts, steps = _cells(lo, hi, spacing, self.dim, fields)
+        pts = _lattice_points(lo, counts, steps, self.dim)
+        ax = self.vertical_axis
+        name = name or f"part{len(self.parts)}"
+        if counts[ax] < 4 and not kinematic:
+            warnings.warn(
+                f"block {name!r} has {counts[ax]} particle layer(s) along "
+                f"{_AXES[ax]} ({hi[ax] - lo[ax]:.4g} m at spacing {steps[ax]:.4g} m); fewer "
+                "than 4 layers barely resolve the depth (stress gradient, bending): use a "
+                "smaller spacing", UserWarning, stacklevel=stacklevel)
         stress = np.zeros((pts.shape[0], 6))
         if geostatic_gravity is not None:
             g = positive("geostatic_gravity", geostatic_gravity, "m/s^2")
             nu = material.poisson_ratio
             kk = nu / (1.0 - nu) if k0 is None else non_negative("k0", k0)
-            ax = self.vertical_axis
-            top = float(np.asarray(upper, float).reshape(-1)[ax])
+            top = float(hi[ax])                     # the true top: the box face
             sv = -material.density * g * (top - pts[:, ax])
             for d in range(3):
                 stress[:, d] = kk * sv
             stress[:, ax] = sv
             _check_geostatic_in_cone(material, self.dim, kk, k0 is None,
                                      float(np.max(top - pts[:, ax])), stress[np.argmin(sv)])
-        return self.add_points(material, pts, spacing, name=name, velocity=velocity,
-                               kinematic=kinematic, stress=stress)
+        if all(s == steps[0] for s in steps):        # cubic (bitwise as before if = spacing)
+            nominal, volume = steps[0], steps[0] ** self.dim
+        else:
+            volume = float(np.prod(steps))
+            nominal = volume ** (1.0 / self.dim)
+        part = self.add_points(material, pts, nominal, name=name, velocity=velocity,
+                               kinematic=kinematic, stress=stress, volume=volume)
+        part.spacings = steps
+        part.lower, part.upper = tuple(float(v) for v in lo), tuple(float(v) for v in hi)
+        return part
 
     def add_points(self, material, positions, spacing: float, *, name: str | None = None,
-                   velocity=(0.0, 0.0, 0.0), kinematic: bool = False, stress=None) -> _Part:
-        """Add particles at given positions (N, 3) m, each of volume spacing^dim.
+                   velocity=(0.0, 0.0, 0.0), kinematic: bool = False, stress=None,
+                   volume: float | None = None) -> _Part:
+        """Add particles at given positions (N, 3) m.
 
         Args:
+            spacing: nominal particle spacing (m): the overlap check (half of it) and
+                Simulation's SPH contact thickness use it.
             velocity: (3,) or (N, 3) initial velocity (m/s).
             stress: (N, 6) initial Voigt stress (Pa, tension positive), default zero.
+            volume: volume of each particle (m^3; m^2 in 2D); default spacing^dim.
+                Mass = density x volume.
         """
         positive("spacing", spacing, "m")
+        vol = (float(spacing) ** self.dim if volume is None
+               else positive("volume", volume, "m^3" if self.dim == 3 else "m^2"))
         pts = finite_array("positions", positions, (3,))
         n = pts.shape[0]
         if n == 0:
@@ -248,7 +395,7 @@ class SnowBed:
         finite_array("velocity", vel, (3,))
         s = np.zeros((n, 6)) if stress is None else finite_array("stress", stress, (6,))
         part = _Part(name or f"part{len(self.parts)}", material, pts, float(spacing), vel,
-                     bool(kinematic), s)
+                     bool(kinematic), s, vol)
         self.parts.append(part)
         return part
 
@@ -271,7 +418,9 @@ class SnowBed:
             if p.material not in materials:
                 materials.append(p.material)
             n = p.positions.shape[0]
-            if n > 1:
+            if p.spacings is not None and any(s != p.spacings[0] for s in p.spacings):
+                nn = p.spacing          # non-cubic block: volume-equivalent spacing
+            elif n > 1:
                 d, _ = cKDTree(p.positions[:, : self.dim]).query(p.positions[:, : self.dim], k=2)
                 nn = float(d[:, 1].max())
             else:
@@ -279,7 +428,7 @@ class SnowBed:
             h0 = self.settings.cslh * nn
             out["x"].append(p.positions)
             out["v"].append(p.velocity)
-            out["mass"].append(np.full(n, p.material.density * p.spacing ** self.dim))
+            out["mass"].append(np.full(n, p.material.density * p.volume))
             out["rho"].append(np.full(n, p.material.density))
             out["h"].append(np.full(n, h0))
             out["material"].append(np.full(n, materials.index(p.material), np.int32))
@@ -292,9 +441,74 @@ class SnowBed:
         return arrays
 
 
+def road_bed(material, length: float, width: float, depth: float, spacing: float, *,
+             origin=(0.0, 0.0, 0.0), gravity: float | None = 9.81, lattice_shift: float = 0.0,
+             settings: SPHSettings | None = None, k0: float | None = None,
+             name: str = "snow") -> SnowBed:
+    """A 3D snow bed for a drive: one block of snow lying on the pavement, exact mass.
+
+    The block fills the box
+        x in [ox + shift, ox + length + shift],
+        y in [oy - width / 2, oy + width / 2]   (centred on the track y = oy),
+        z in [oz, oz + depth]                    (oz: the pavement top),
+    with (ox, oy, oz) = origin and shift = lattice_shift x Delta_x, on the exact-mass
+    lattice of SnowBed.add_block: Delta_i = L_i / round(L_i / spacing) along each
+    axis, particles at the cell centres, mass = density x length x width x depth.
+
+    lattice_shift moves the whole box (and so its lattice) along x by that fraction
+    of the along-track cell Delta_x = length / round(length / spacing); the cells stay
+    whole, so mass, particle count, depth and the geostatic state are those of the
+    unshifted bed and only the bed's x-extent moves by the shift.  Three drives at
+    lattice_shift 0, 1/3, 2/3 sample the lattice phase under the tire (the "noise"
+    of a drive: their spread).
+
+    Args:
+        material: SnowMaterial (or ElasticMaterial).
+        length, width, depth: box sides (m, > 0); each at least one spacing
+            (depth: the snow depth, e.g. the paper's 0.0375).
+        spacing: nominal particle spacing Delta (m, > 0; the paper's bed ~0.007).
+        origin: (3,) m: the bed's rear end (x), centre line (y) and bottom (z).
+        gravity: magnitude g (m/s^2, > 0) of the geostatic start sigma_zz =
+            -rho g (oz + depth - z), sigma_xx = sigma_yy = k0 sigma_zz; None starts
+            stress-free.  Use the simulation's |gravity|.
+        lattice_shift: along-track shift of the box in cells (finite; 0 none).
+        settings: SPHSettings (default SPHSettings()).
+        k0: lateral ratio of the geostatic start (default nu / (1 - nu); see
+            SnowBed.add_block).
+        name: the part's name.
+    Returns:
+        SnowBed (dim 3) with one part; its ``parts[0].lower`` / ``.upper`` are the
+        box corners and ``.spacings`` the (Delta_x, Delta_y, Delta_z).
+    Raises:
+        InputError: a non-positive or non-finite size or spacing, a side thinner than
+            one spacing (naming length, width or depth), a non-finite origin or
+            lattice_shift, a geostatic start outside the yield cone.
+    Warns:
+        UserWarning: fewer than 4 particle layers in the depth.
+    """
+    length = positive("length", length, "m")
+    width = positive("width", width, "m")
+    depth = positive("depth", depth, "m")
+    spacing = positive("spacing", spacing, "m")
+    ox, oy, oz = vector("origin", origin, 3)
+    shift = float(lattice_shift)
+    if not math.isfinite(shift):
+        raise InputError(f"lattice_shift must be a finite number (cells), got {lattice_shift!r}")
+    if settings is not None and not isinstance(settings, SPHSettings):
+        raise InputError(f"settings must be an SPHSettings, got {type(settings).__name__}")
+    fields = ("length", "width", "depth")
+    dx = _cells(np.zeros(3), np.array([length, width, depth]), spacing, 3, fields)[1][0]
+    x0 = ox + shift * dx
+    bed = SnowBed(dim=3, settings=settings or SPHSettings())
+    bed._block(material, (x0, oy - 0.5 * width, oz), (x0 + length, oy + 0.5 * width, oz + depth),
+               spacing, name=name, geostatic_gravity=gravity, k0=k0, fields=fields,
+               stacklevel=3)
+    return bed
+
+
 def _check_overlaps(x: np.ndarray, parts) -> None:
     """Reject particles closer than half the smallest spacing (duplicates, overlapping parts)."""
-    tol = 0.5 * min(p.spacing for p in parts)
+    tol = 0.5 * min(p.min_spacing for p in parts)
     pairs = cKDTree(x).query_pairs(tol, output_type="ndarray")
     if len(pairs):
         i, j = (int(k) for k in pairs[0])
@@ -330,5 +544,5 @@ def nominal_neighbours(cslh: float, dim: int = 3) -> float:
     return (4.0 / 3.0 * math.pi * r**3 if dim == 3 else math.pi * r**2) - 1.0
 
 
-__all__ = ["SPHSettings", "SnowBed", "lattice", "kernel_value", "kernel_dwdr",
-           "nominal_neighbours", "vector"]
+__all__ = ["SPHSettings", "SnowBed", "lattice", "lattice_spacings", "road_bed", "kernel_value",
+           "kernel_dwdr", "nominal_neighbours", "vector"]

@@ -27,8 +27,10 @@
 //     n_capped).  The reaction goes to the four master nodes by the shape
 //     functions N_a(xi, eta), so action equals reaction.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,9 +54,13 @@ struct NTSParams {
 // from outside).  Returns the distance |p - c|; sets (xi, eta), the point c,
 // the unit normal n (the quad's normal, or the direction to p from an edge
 // when p is outside the parameter square and in front) and the signed
-// distance along it.
+// distance along it.  A point behind the quad's plane whose closest point is
+// on an edge, and which lies beyond that edge by more than lateral_tol, is
+// not behind this quad: it gets the distance |p - c| as its signed distance
+// (as in front), so it is in contact only within r_c of the edge.
 double project_on_quad(const double X[4][3], const double p[3], double& xi, double& eta,
-                       double c[3], double n[3], double& signed_distance);
+                       double c[3], double n[3], double& signed_distance,
+                       double lateral_tol = std::numeric_limits<double>::infinity());
 
 class NodeToSurface : public solver::Interaction {
  public:
@@ -85,6 +91,12 @@ class NodeToSurface : public solver::Interaction {
   double stiffness_max = 0.0;              // N/m, largest stiffness used
   ContactEnergy energy;
   std::vector<double> segment_force;       // N, normal force on each segment
+  // running integrals over the evaluations, for interval means (F dt_kick
+  // summed: the impulse each evaluation passes to the bodies)
+  std::array<double, 3> impulse{0, 0, 0};          // N s, of `force`
+  std::array<double, 3> moment_impulse{0, 0, 0};   // N m s, of `moment`
+  double area_time = 0.0;                          // m^2 s, of `area`
+  double elapsed = 0.0;                            // s, sum of dt_kick
   std::vector<double> segment_area() const;  // m^2, current
   // search statistics
   long long n_builds = 0;
@@ -98,6 +110,13 @@ class NodeToSurface : public solver::Interaction {
   void build(const PointView& sv, const PointView& mv, double lag_s, double lag_m,
              bool full_reach = false);
   bool need_build(const PointView& sv, const PointView& mv, const solver::StepContext& ctx);
+  // how far beyond a segment's edge a point behind its plane still counts as
+  // behind it (m): r_c, or a quarter of the segment size if larger (the
+  // reflex edge at a lug root, where a penetrating point lies beyond the
+  // edge of the face it went through by about its depth)
+  double lateral_tol(int32_t q) const {
+    return std::max(prm_.law.contact_distance, 0.5 * (seg_depth_[q] - prm_.law.contact_distance));
+  }
   std::shared_ptr<PointSet> slave_, master_;
   std::vector<int64_t> sl_;       // slave subset (empty: all)
   std::vector<int64_t> quads_;

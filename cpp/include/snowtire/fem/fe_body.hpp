@@ -120,6 +120,13 @@ class FEBody : public solver::Body {
   std::array<double, 6> rigid_reaction{0, 0, 0, 0, 0, 0};    // N, N m: support on the rim (last step)
   std::array<double, 6> rigid_tire_force{0, 0, 0, 0, 0, 0};  // N, N m: tire on the rim (last step)
   std::array<double, 3> rigid_center{0, 0, 0};               // m
+  // linear dashpots on the free DOFs (N s/m, N m s/rad): a suspension
+  // damper; their force -c v is part of rigid_reaction (external work)
+  std::array<double, 6> rigid_damping{0, 0, 0, 0, 0, 0};
+  // running integrals (sum of value * dt_kick) for interval means
+  std::array<double, 6> rigid_reaction_impulse{0, 0, 0, 0, 0, 0};    // N s, N m s
+  std::array<double, 6> rigid_tire_force_impulse{0, 0, 0, 0, 0, 0};  // N s, N m s
+  double rigid_elapsed = 0.0;                                         // s
   Mat3 rigid_rotation = Mat3::Identity();
   double rigid_mass() const { return rigid_mass_; }
 

@@ -1,0 +1,83 @@
+"""Benchmark of the tire-on-snow drive: prints JSON figures.
+
+    python benchmarks/drive.py             # paper scale: default 600-12 mesh,
+                                           # 7 mm spacing (~107,000 particles), 0.3 s
+    python benchmarks/drive.py --reduced   # the README's `snowtire drive`
+
+Reports: wall time, steps and step per body, substep ratio, the time split
+(SPH / FE / contact / output, s), the FE share's thread scaling (a short
+FE-only run of the drive's tire at 1 and at all threads), steady traction,
+sinkage and mu_L with their standard errors, and peak memory (RSS).
+Inflation and the free-rolling radius run are cached (``SNOWTIRE_CACHE``); a
+first run includes them in ``wall_time_s`` (``setup`` figures are printed).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import time
+import warnings
+
+
+def fe_thread_scaling(cfg, steps: int = 2000) -> dict:
+    """Element-steps per second of the drive's tire alone (inflated, at rest)
+    at 1 thread and at the machine's threads (OMP_NUM_THREADS or all)."""
+    from snowtire import _core
+    from snowtire.drive import _ready_tire
+    from snowtire.simulation import Simulation
+
+    out = {}
+    n_all = _core.openmp_threads()
+    for n in sorted({1, n_all}):
+        _core.set_threads(n)
+        tire = _ready_tire(cfg)
+        sim = Simulation(dim=3)
+        sim.add_tire(tire)
+        sim.advance(steps=50, record_every=10**9)
+        t0 = time.perf_counter()
+        sim.advance(steps=steps, record_every=10**9)
+        dt = time.perf_counter() - t0
+        out[f"threads_{n}"] = {"element_steps_per_s": tire.core.n_elements * steps / dt,
+                               "ms_per_step": 1e3 * dt / steps}
+    _core.set_threads(n_all)
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--reduced", action="store_true", help="the README drive instead")
+    p.add_argument("--steady", type=float, default=None, help="steady time (s)")
+    args = p.parse_args()
+    warnings.simplefilter("ignore")
+    from snowtire.drive import DriveConfig, rolling_radius, run_drive
+
+    cfg = DriveConfig() if args.reduced else DriveConfig.paper()
+    if args.steady is not None:
+        cfg = DriveConfig(**{**cfg.__dict__, "steady_time": args.steady})
+    t0 = time.perf_counter()
+    rolling_radius(cfg)
+    setup = time.perf_counter() - t0
+    res = run_drive(cfg)
+    info = res.info
+    st = res.steady
+    out = {
+        "scenario": "reduced drive" if args.reduced else "paper-scale drive",
+        "particles": info["particles"], "elements": info["elements"],
+        "simulated_s": cfg.duration, "wall_time_s": info["wall_time_s"],
+        "setup_inflation_and_rolling_radius_s": setup,
+        "steps": info["steps"], "dt_s": info["dt_s"], "ratio": info["ratio"],
+        "time_split_s": info["time_split_s"],
+        "particle_steps_per_s": info["particles"] * info["steps"]["snow"]
+        / max(info["time_split_s"]["sph"], 1e-9),
+        "steady": {k: {"mean": st[k].mean, "se": st[k].se}
+                   for k in ("net_traction", "sinkage", "adhesion", "vertical_force")},
+        "units": {"net_traction": "N", "sinkage": "m", "adhesion": "-", "vertical_force": "N"},
+        "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "fe_thread_scaling": fe_thread_scaling(cfg),
+    }
+    print(json.dumps(out, indent=1, default=float))
+
+
+if __name__ == "__main__":
+    main()

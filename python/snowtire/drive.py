@@ -1,0 +1,917 @@
+"""The tire-on-snow drive of paper section 4 (Figs. 10-13): a 600-12 tire,
+inflated and loaded, driven over an SPH snow bed on a pavement.
+
+>>> from snowtire.drive import DriveConfig, run_drive
+>>> result = run_drive(DriveConfig())          # the reduced default (snowtire drive)
+>>> result.steady["net_traction"].mean, result.steady["sinkage"].mean   # N, m
+
+One :class:`snowtire.Simulation` holds the snow (``snow``), the tire
+(``tire``) and a rigid pavement (``pavement``), with three node-to-surface
+friction contacts: snow on the tire, snow on the pavement and the tire on the
+pavement (the last one acts when the snow is thin).  Each body steps at its
+own rate (multi-rate stepping, docs/theory.md section 25).
+
+Set-up (documented choices; docs/theory.md section 28):
+
+* Coordinates: x along the track (the tire drives towards +x), y across it,
+  z up; the axle lies along y through the rim centre, which starts at the
+  origin.  The rim turns with positive omega_y when rolling forward.
+* Rim degrees of freedom: the forward speed (x) and the spin (ry) are
+  prescribed; the vertical motion (z) is free under the applied load; lateral
+  motion and camber (y, rx, rz) are fixed.
+* Wheel load: ``load`` (default 4535 N, paper section 4.1) is the total
+  vertical force the ground carries, so the force applied on the axle is the
+  load less the weight of the tire and rim (gravity acts on both).  The
+  vertical contact force then averages to the load; the result checks it.
+* Rim: ``rim_mass`` 8 kg and inertia (0.08, 0.15, 0.08) kg m^2 (a pressed
+  steel 12-inch rim; an engineering choice, the paper gives none), plus a
+  vertical dashpot of ``suspension_damping`` N s/m (a shock absorber, about
+  critical for the rim mass on 150 N/mm): it damps the settling bounce, and
+  its force averages to zero at steady sinkage.
+* Phases: inflate (separately, rim fixed, damped; the inflated shape is
+  cached and reused), settle onto the snow under a load ramped up over
+  ``settle_time`` (tire mass damping 250 1/s while at rest), ramp the forward
+  speed and the spin together over ``ramp_time`` (smooth 1 - cos ramp), then
+  drive steadily for ``steady_time``.
+* Slip: driving S = 1 - v/(omega R) (default) or SAE S = (omega R - v)/v, R
+  the effective rolling radius from a free-rolling run on bare pavement at the
+  same load and pressure (``rolling_radius``, cached), or the unloaded radius.
+* Bed sides and ends: symmetry planes (frictionless mirror walls: the bed
+  stands for a wider and longer one); the bed floor: the pavement contact,
+  friction 0.60 / 0.40 (paper Table 5).
+
+Outputs are interval means over each output interval (impulses accumulated
+over every step in C++, divided by the interval), SI units; see
+:class:`DriveResult`.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time as _time
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import InputError, non_negative, positive
+from .fem import FESettings
+from .materials import SnowMaterial
+from .simulation import Simulation
+from .stats import SteadyMean, batch_means
+
+#: slip definitions: driving (terramechanics, NUMERICS.md) and SAE
+SLIP_DEFINITIONS = ("driving", "sae")
+#: tread kinds of the paper (section 4.2.1)
+TREADS = ("polished", "radial", "s_shape")
+#: tire mass damping while the tire settles at rest (1/s), the rigs' value
+#: (about 0.25 x critical for the first vertical mode); 0 once it moves, since
+#: mass damping would also drag the rigid motion
+SETTLE_MASS_DAMPING = 250.0
+#: fraction of the settle phase held with the rim free under the load
+#: after the force-controlled descent (the vertical bounce dies out in it)
+SETTLE_HOLD = 0.3
+#: control interval (s): rim speeds are updated between these chunks
+CONTROL_INTERVAL = 1.0e-4
+G = 9.81
+
+
+@dataclass
+class DriveConfig:
+    """Parameters of a drive (SI units).  The defaults are the reduced drive of
+    ``snowtire drive``; ``DriveConfig.paper()`` gives the paper's resolution.
+
+    Tire: tread ("polished", "radial", "s_shape"; paper 4.2.1), tread_height
+        (m, 0.017 the paper's default lug), pressure (Pa, 0.25 MPa paper 4.1),
+        resolution (tire mesh refinement; 1 = the default ~6,500-hex mesh,
+        0.5 = 3,210 hexes), mass_scaling_dt (s, DT2MS target; 2 us adds 3 %
+        of the tire mass at resolution 0.5, reported), bulk_ratio (K/mu of the
+        rubber), rim_mass (kg), rim_inertia ((3,) kg m^2), suspension_damping
+        (N s/m on the rim's vertical motion).
+    Operating point: load (N, total vertical ground force, paper 4535 N),
+        speed (m/s, paper 8.33), slip (-, 0.2 by default: the adhesion peak;
+        None: free rolling, zero rim torque), slip_definition ("driving" or
+        "sae"), radius ("rolling": effective rolling radius from a free-rolling
+        run on bare pavement, cached; "unloaded": the inflated lug-tip radius;
+        or a number in m).
+    Snow bed: depth (m, paper 37.5 mm), spacing (m, particle spacing; the
+        paper's 112,503 particles are about 7 mm), width (m, across the
+        track), material (SnowMaterial), lattice_shift (fraction of a spacing
+        the lattice is shifted along the track: the noise runs use 0, 1/3,
+        2/3), behind/ahead (m of bed behind the start and ahead of the end),
+        bed_length (m; None: what the travel needs).
+    Contact: snow_tire_friction (mu_s, mu_k; paper Table 5 0.30 / 0.15),
+        decay (LS-DYNA DC, s/m; 0 keeps mu = mu_s), contact_stiffness (the
+        snow-tire SOFT=1 stiffness scale).
+    Phases: settle_time, ramp_time, steady_time (s); settle_speed (m/s, the
+        rim's descent speed while the ground carries nothing; it slows in
+        proportion as the ground takes the load); gap (m, initial clearance
+        of the lug tips above the snow); output_interval (s).
+    Output: paraview_every (s; 0: no ParaView series).
+    """
+
+    tread: str = "radial"
+    tread_height: float = 0.017
+    pressure: float = 0.25e6
+    resolution: float = 0.5
+    mass_scaling_dt: float = 2.0e-6
+    bulk_ratio: float = 20.0
+    rim_mass: float = 8.0
+    rim_inertia: tuple = (0.08, 0.15, 0.08)
+    suspension_damping: float = 2500.0
+    load: float = 4535.0
+    speed: float = 8.33
+    slip: float | None = 0.2
+    slip_definition: str = "driving"
+    radius: object = "rolling"
+    depth: float = 0.0375
+    spacing: float = 0.01
+    width: float = 0.25
+    material: SnowMaterial = field(default_factory=SnowMaterial)
+    lattice_shift: float = 0.0
+    behind: float = 0.15
+    ahead: float = 0.15
+    bed_length: float | None = None
+    snow_tire_friction: tuple = (0.30, 0.15)
+    decay: float = 0.0
+    contact_stiffness: float = 0.1
+    settle_time: float = 0.03
+    settle_speed: float = 2.5
+    ramp_time: float = 0.015
+    steady_time: float = 0.06
+    gap: float = 0.001
+    output_interval: float = 5.0e-4
+    paraview_every: float = 0.01
+
+    @classmethod
+    def paper(cls, **kw) -> DriveConfig:
+        """The paper-scale set-up (SPEC.md section 4): default 600-12 mesh,
+        7 mm spacing (about 112,500 particles on 3 m x 0.35 m x 37.5 mm),
+        0.3 s simulated."""
+        base = dict(resolution=1.0, spacing=0.007, width=0.35, settle_time=0.03,
+                    ramp_time=0.03, steady_time=0.24, bed_length=3.0, behind=0.2)
+        base.update(kw)
+        return cls(**base)
+
+    def validate(self) -> DriveConfig:
+        """Raise InputError naming the field for bad input; returns self."""
+        if self.tread not in TREADS:
+            raise InputError(f"tread must be one of {list(TREADS)}, got {self.tread!r}")
+        non_negative("tread_height", self.tread_height, "m")
+        positive("pressure", self.pressure, "Pa")
+        positive("resolution", self.resolution)
+        non_negative("mass_scaling_dt", self.mass_scaling_dt, "s")
+        positive("bulk_ratio", self.bulk_ratio)
+        non_negative("rim_mass", self.rim_mass, "kg")
+        non_negative("suspension_damping", self.suspension_damping, "N s/m")
+        positive("load", self.load, "N")
+        positive("speed", self.speed, "m/s")
+        if self.slip_definition not in SLIP_DEFINITIONS:
+            raise InputError(f"slip_definition must be one of {list(SLIP_DEFINITIONS)}, "
+                             f"got {self.slip_definition!r}")
+        if self.slip is not None:
+            s = float(self.slip)
+            if not math.isfinite(s):
+                raise InputError(f"slip must be a finite ratio, got {self.slip!r}")
+            if self.slip_definition == "driving" and not (-1.0 < s < 1.0):
+                raise InputError(f"slip ratio must lie in (-1, 1) under the driving "
+                                 f"definition S = 1 - v/(omega R), got {s!r}")
+            if self.slip_definition == "sae" and s <= -1.0:
+                raise InputError(f"slip ratio must exceed -1 under the SAE definition, got {s!r}")
+        if not (self.radius in ("rolling", "unloaded") or
+                (isinstance(self.radius, (int, float)) and self.radius > 0)):
+            raise InputError(f"radius must be 'rolling', 'unloaded' or a positive length in m, "
+                             f"got {self.radius!r}")
+        positive("spacing", self.spacing, "m")
+        positive("depth", self.depth, "m")
+        if self.depth < self.spacing:
+            raise InputError(f"snow depth {self.depth!r} m is below one particle spacing "
+                             f"({self.spacing!r} m)")
+        positive("width", self.width, "m")
+        non_negative("behind", self.behind, "m")
+        non_negative("ahead", self.ahead, "m")
+        for name in ("settle_time", "ramp_time", "steady_time", "output_interval"):
+            positive(name, getattr(self, name), "s")
+        positive("settle_speed", self.settle_speed, "m/s")
+        non_negative("paraview_every", self.paraview_every, "s")
+        if self.gap < 0.0:
+            raise InputError(f"gap must be >= 0 m: the tire would start inside the snow "
+                             f"(gap {self.gap!r} m)")
+        mu = tuple(float(m) for m in self.snow_tire_friction)
+        if len(mu) != 2 or mu[1] > mu[0] or min(mu) < 0:
+            raise InputError(f"snow_tire_friction must be (mu_s, mu_k) with 0 <= mu_k <= mu_s, "
+                             f"got {self.snow_tire_friction!r}")
+        need = self.required_length()
+        if self.bed_length is not None and self.bed_length < need - 1e-9:
+            raise InputError(f"bed_length {self.bed_length!r} m is too short for the requested "
+                             f"travel: it needs {need:.4g} m (behind {self.behind} m + travel "
+                             f"{self.travel():.4g} m + ahead {self.ahead} m)")
+        return self
+
+    def travel(self) -> float:
+        """Distance (m) the rim covers: half the ramp plus the steady phase."""
+        return self.speed * (0.5 * self.ramp_time + self.steady_time)
+
+    def required_length(self) -> float:
+        """Bed length (m) the travel needs (behind + travel + ahead)."""
+        return self.behind + self.travel() + self.ahead
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of the drive (s), inflation excluded."""
+        return self.settle_time + self.ramp_time + self.steady_time
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["material"] = self.material.to_dict()
+        return d
+
+
+# ---------------------------------------------------------------- the tire
+def build_tire(cfg: DriveConfig):
+    """The FETire of the drive's set-up (not inflated)."""
+    from .tire import TIRE_600_12, FETire, build_tire_mesh, paper_tread
+
+    tread = paper_tread(cfg.tread, cfg.tread_height if cfg.tread != "polished" else 0.0)
+    mesh = build_tire_mesh(TIRE_600_12, tread, resolution=cfg.resolution)
+    with warnings.catch_warnings():      # Drucker ranges are reported in info
+        warnings.simplefilter("ignore")
+        return FETire(mesh, FESettings(mass_scaling_dt=cfg.mass_scaling_dt),
+                      bulk_ratio=cfg.bulk_ratio, rim_mass=cfg.rim_mass,
+                      rim_inertia=tuple(cfg.rim_inertia))
+
+
+def _tire_key(cfg: DriveConfig, *extra) -> str:
+    keys = ("tread", "tread_height", "pressure", "resolution", "mass_scaling_dt", "bulk_ratio",
+            "rim_mass", "rim_inertia")
+    d = {k: getattr(cfg, k) for k in keys}
+    from . import __version__
+    d["version"] = __version__
+    d["extra"] = list(extra)
+    return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Folder of cached tire states and rolling radii: $SNOWTIRE_CACHE, or
+    ~/.cache/snowtire."""
+    return Path(os.environ.get("SNOWTIRE_CACHE", Path.home() / ".cache" / "snowtire"))
+
+
+_MEMORY: dict = {}
+
+
+def inflated_positions(cfg: DriveConfig, inflation_time: float = 0.02,
+                       hold_time: float = 0.01) -> np.ndarray:
+    """(N, 3) node positions (m) of the drive's tire inflated to cfg.pressure on
+    a fixed rim under gravity (ramp ``inflation_time``, hold ``hold_time``,
+    mass damping 250 1/s), cached in memory and in ``cache_dir()``."""
+    key = "inflated-" + _tire_key(cfg, inflation_time, hold_time)
+    if key in _MEMORY:
+        return _MEMORY[key]
+    path = cache_dir() / f"{key}.npy"
+    if path.exists():
+        try:
+            x = np.load(path)
+            _MEMORY[key] = x
+            return x
+        except (OSError, ValueError):
+            pass
+    tire = build_tire(cfg)
+    sim = Simulation(dim=3)
+    sim.add_tire(tire)
+    p = tire.core.params
+    p.mass_damping = SETTLE_MASS_DAMPING
+    tire.core.params = p
+    tire.inflate(cfg.pressure, ramp_time=inflation_time)
+    sim.advance(until=inflation_time + hold_time, record_every=1000)
+    x = np.array(tire.core.x)
+    _MEMORY[key] = x
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.save(path, x)
+    except OSError:
+        pass
+    return x
+
+
+def _ready_tire(cfg: DriveConfig):
+    """A tire of the set-up in its inflated shape, at rest, at full pressure."""
+    x = inflated_positions(cfg)
+    tire = build_tire(cfg)
+    np.asarray(tire.core.x)[:] = x
+    np.asarray(tire.core.v)[:] = 0.0
+    tire.inflate(cfg.pressure, ramp_time=0.0)
+    return tire
+
+
+def lug_tip_radius(x: np.ndarray, outer) -> float:
+    """Largest distance (m) of the outer nodes from the axle (y axis)."""
+    p = x[outer]
+    return float(np.hypot(p[:, 0], p[:, 2]).max())
+
+
+def _tire_weight(tire, cfg) -> float:
+    m = np.asarray(tire.core.mass)
+    return G * (float(m[np.isfinite(m)].sum()) + cfg.rim_mass)
+
+
+def _smooth(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return 0.5 * (1.0 - math.cos(math.pi * s))
+
+
+def _spin(cfg: DriveConfig, v: float, radius: float) -> float:
+    """Rim spin (rad/s) for forward speed v (m/s) at the configured slip."""
+    s = 0.0 if cfg.slip is None else float(cfg.slip)
+    if cfg.slip_definition == "driving":
+        return v / (radius * (1.0 - s))
+    return (1.0 + s) * v / radius
+
+
+def slip_ratio(v: float, omega: float, radius: float, definition: str = "driving") -> float:
+    """Slip ratio of forward speed v (m/s) and spin omega (rad/s) at radius R (m):
+    driving 1 - v/(omega R), SAE (omega R - v)/v."""
+    if definition == "driving":
+        return 1.0 - v / (omega * radius)
+    if definition == "sae":
+        return (omega * radius - v) / v
+    raise InputError(f"definition must be one of {list(SLIP_DEFINITIONS)}, got {definition!r}")
+
+
+class _Rim:
+    """Rim control: z free under the axle load with a dashpot; x and ry
+    prescribed (ry free when free rolling)."""
+
+    def __init__(self, tire, cfg: DriveConfig):
+        self.c, self.cfg = tire.core, cfg
+        self.weight = _tire_weight(tire, cfg)
+        self.axle_load = cfg.load - self.weight
+        if self.axle_load < 0:
+            raise InputError(f"load {cfg.load} N is below the weight of the tire and rim "
+                             f"({self.weight:.1f} N)")
+        pr = list(self.c.rigid_prescribed)
+        pr[2] = 0
+        self.c.rigid_prescribed = pr
+        damp = [0.0] * 6
+        damp[2] = cfg.suspension_damping
+        self.c.rigid_damping = damp
+
+    def settle(self, fz: float, speed: float) -> None:
+        """Force-controlled descent at rest: the rim moves down at
+        ``speed`` (1 - fz / load) (m/s), fz the vertical contact force (N), so
+        it slows as the ground takes the load."""
+        pr = list(self.c.rigid_prescribed)
+        pr[2], pr[4] = 1, 1
+        self.c.rigid_prescribed = pr
+        vel = list(self.c.rigid_velocity)
+        vel[0] = vel[4] = 0.0
+        vel[2] = -speed * max(0.0, 1.0 - fz / self.cfg.load)
+        self.c.rigid_velocity = vel
+
+    def release(self) -> None:
+        """Free the vertical motion (from rest) under the axle load."""
+        pr = list(self.c.rigid_prescribed)
+        pr[2] = 0
+        self.c.rigid_prescribed = pr
+        vel = list(self.c.rigid_velocity)
+        vel[2] = 0.0
+        self.c.rigid_velocity = vel
+
+    def set(self, v: float, omega: float | None, load_fraction: float) -> None:
+        vel = list(self.c.rigid_velocity)
+        vel[0] = v
+        pr = list(self.c.rigid_prescribed)
+        if omega is None:
+            pr[4] = 0
+        else:
+            pr[4] = 1
+            vel[4] = omega
+        self.c.rigid_prescribed = pr
+        self.c.rigid_velocity = vel
+        load = [0.0] * 6
+        # the axle load, plus the weight of the rim's own mass (gravity acts on
+        # the tire's nodes inside the C++ body, not on the rim's extra mass)
+        load[2] = -(load_fraction * self.axle_load + G * self.cfg.rim_mass)
+        self.c.rigid_load = load
+
+
+# ------------------------------------------------------- rolling radius
+def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: float = 0.01,
+                   roll_time: float = 0.03) -> dict:
+    """Effective rolling radius R = v / omega (m) of the tire rolling freely
+    (zero rim torque) on bare rigid pavement at cfg's load, pressure and
+    speed (tire-road friction 0.8 / 0.5, paper section 4.1).  Cached in
+    memory and in ``cache_dir()``.  Returns {"radius", "unloaded_radius",
+    "loaded_radius" (axle height above the road), "omega", "wall_time"} (SI)."""
+    key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time)
+    if key in _MEMORY:
+        return _MEMORY[key]
+    path = cache_dir() / f"{key}.json"
+    if path.exists():
+        try:
+            out = json.loads(path.read_text())
+            _MEMORY[key] = out
+            return out
+        except (OSError, ValueError):
+            pass
+    t_wall = _time.perf_counter()
+    tire = _ready_tire(cfg)
+    outer = tire.mesh.node_sets["outer"]
+    x = np.asarray(tire.core.x)
+    r_free = lug_tip_radius(x, outer)
+    z_road = float(x[outer, 2].min()) - cfg.gap
+    sim = Simulation(dim=3)
+    sim.add_tire(tire)
+    length = cfg.speed * (0.5 * ramp_time + roll_time) + 0.6
+    sim.add_pavement((-0.3, -0.2, z_road - 0.05), (length, 0.2, z_road), segment_size=0.02)
+    sim.add_contact("tire", "pavement", name="tire_pavement")
+    rim = _Rim(tire, cfg)
+    p = tire.core.params
+    p.mass_damping = SETTLE_MASS_DAMPING
+    tire.core.params = p
+    t = 0.0
+    guess = r_free
+    omegas = []
+    t_end = settle_time + ramp_time + roll_time
+    while t < t_end - 1e-12:
+        if t < settle_time:
+            rim.set(0.0, 0.0, _smooth(t / (0.6 * settle_time)))
+        else:
+            if t >= settle_time and p.mass_damping > 0:
+                p.mass_damping = 0.0
+                tire.core.params = p
+                # first guess of the rolling radius: loaded radius + a third
+                # of the deflection (a classic approximation); the spin is
+                # free after the ramp and finds the true one
+                loaded = float(tire.core.rigid_center[2]) - z_road
+                guess = loaded + (r_free - loaded) / 3.0
+            s = _smooth((t - settle_time) / ramp_time)
+            v = cfg.speed * s
+            if t < settle_time + ramp_time:
+                rim.set(v, v / guess, 1.0)
+            else:
+                rim.set(cfg.speed, None, 1.0)
+        sim.advance(until=t + CONTROL_INTERVAL, record_every=10**9)
+        t = sim.time
+        if t > settle_time + ramp_time + 0.4 * roll_time:
+            omegas.append(float(tire.core.rigid_velocity[4]))
+    omega = float(np.mean(omegas))
+    out = {"radius": cfg.speed / omega, "unloaded_radius": r_free,
+           "loaded_radius": float(tire.core.rigid_center[2]) - z_road, "omega": omega,
+           "wall_time": _time.perf_counter() - t_wall}
+    _MEMORY[key] = out
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(out))
+    except OSError:
+        pass
+    return out
+
+
+# ------------------------------------------------------------ the result
+#: units of the drive series
+SERIES_UNITS = {
+    "time": "s", "net_traction": "N", "gross_traction": "N", "motion_resistance": "N",
+    "vertical_force": "N", "rim_torque": "N m", "rim_reaction_x": "N", "rim_reaction_z": "N",
+    "adhesion": "-", "gross_adhesion": "-", "contact_area": "m^2", "sinkage": "m",
+    "rim_z": "m", "speed": "m/s", "spin": "rad/s", "slip": "-",
+    "snow_force_x": "N", "snow_force_z": "N", "pavement_force_x": "N", "pavement_force_z": "N",
+    "snow_contact_area": "m^2", "pavement_contact_area": "m^2",
+    "tire_kinetic_energy": "J", "tire_internal_energy": "J", "tire_hourglass_energy": "J",
+    "tire_external_work": "J", "snow_kinetic_energy": "J", "snow_elastic_energy": "J",
+    "snow_plastic_dissipation": "J", "snow_viscous_dissipation": "J", "snow_gravity_work": "J",
+    "contact_friction_dissipation": "J", "contact_damping_dissipation": "J",
+    "contact_stored_energy": "J",
+}
+#: series averaged in the steady window
+STEADY = ("net_traction", "gross_traction", "motion_resistance", "vertical_force",
+          "rim_torque", "adhesion", "gross_adhesion", "contact_area", "sinkage",
+          "rim_reaction_x", "rim_reaction_z", "pavement_force_z", "spin")
+
+
+@dataclass
+class DriveResult:
+    """Record of a drive.  series: (K,) arrays per output interval (interval
+    means of forces, torque and area; point values at the interval's end for
+    positions, speeds and energies), units in SERIES_UNITS.  steady: SteadyMean
+    per STEADY series over the steady window (batch-means SE over whole lug
+    passages).  rut: the rut profile along the track centre after the tire
+    passed (x m, surface height m, rut depth m, displacement along x m).
+    info: scalars (radius, weight, steps and step per body, time split,
+    wall time, ...).  config: the DriveConfig as a dict."""
+
+    series: dict
+    steady: dict
+    rut: dict
+    info: dict
+    config: dict
+    sim_config: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """Headline figures (SI): steady means and SEs, rut depth, radius."""
+        out = {}
+        for k, m in self.steady.items():
+            out[k] = m.mean
+            out[f"{k}_se"] = m.se
+        out["rut_depth"] = self.rut.get("mean_depth", math.nan)
+        out["effective_radius"] = self.info["radius"]
+        return out
+
+    def save(self, path) -> Path:
+        """HDF5 in the one results format: /history/<series> (attr ``unit``),
+        /rut/<field> (attr ``unit``), root attrs ``config`` (JSON: the drive's
+        configuration, the simulation's, info and the steady means) and
+        ``units_note``.  ``snowtire.read_history`` reads it."""
+        import h5py
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        cfg = {"drive": self.config, "simulation": self.sim_config, "info": self.info,
+               "steady": {k: m.to_dict() for k, m in self.steady.items()},
+               "steady_units": {k: SERIES_UNITS[k] for k in self.steady}}
+        with h5py.File(tmp, "w") as f:
+            f.attrs["config"] = json.dumps(cfg, default=_json_default)
+            f.attrs["units_note"] = "SI units; forces on the tire, x along the track, z up"
+            g = f.create_group("history")
+            for k, v in self.series.items():
+                g.create_dataset(k, data=np.asarray(v, dtype=float)).attrs["unit"] = SERIES_UNITS[k]
+            r = f.create_group("rut")
+            for k, (v, unit) in self.rut.get("profile", {}).items():
+                r.create_dataset(k, data=np.asarray(v, dtype=float)).attrs["unit"] = unit
+        os.replace(tmp, path)
+        return path
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, SteadyMean):
+        return o.to_dict()
+    return str(o)
+
+
+# --------------------------------------------------------------- the drive
+def build_drive(cfg: DriveConfig):
+    """The drive's Simulation and parts: (sim, tire, rim, geometry dict)."""
+    from .sph import road_bed
+
+    cfg.validate()
+    tire = _ready_tire(cfg)
+    outer = tire.mesh.node_sets["outer"]
+    x = np.asarray(tire.core.x)
+    z_low = float(x[outer, 2].min())
+    z_top = z_low - cfg.gap
+    z_bottom = z_top - cfg.depth
+    length = cfg.bed_length if cfg.bed_length is not None else cfg.required_length()
+    x0 = -cfg.behind
+    bed = road_bed(cfg.material, length, cfg.width, cfg.depth, cfg.spacing,
+                   origin=(x0, 0.0, z_bottom), gravity=G, lattice_shift=cfg.lattice_shift)
+    sim = Simulation(bed)
+    sim.add_tire(tire)
+    half = 0.5 * cfg.width
+    # the lattice shift moves the bed box along x (sph.road_bed)
+    x0, x1 = float(bed.parts[0].lower[0]), float(bed.parts[0].upper[0])
+    length = x1 - x0
+    sim.add_pavement((x0 - 0.05, -half - 0.05, z_bottom - 0.05),
+                     (x0 + length + 0.05, half + 0.05, z_bottom), segment_size=0.05)
+    # side and end boundaries: symmetry planes (frictionless mirror walls)
+    sim.add_symmetry_plane((0.0, -half, 0.0), (0.0, 1.0, 0.0), name="side_ymin")
+    sim.add_symmetry_plane((0.0, half, 0.0), (0.0, -1.0, 0.0), name="side_ymax")
+    sim.add_symmetry_plane((x0, 0.0, 0.0), (1.0, 0.0, 0.0), name="end_xmin")
+    sim.add_symmetry_plane((x0 + length, 0.0, 0.0), (-1.0, 0.0, 0.0), name="end_xmax")
+    mu_s, mu_k = cfg.snow_tire_friction
+    sim.add_contact("snow", "tire", name="snow_tire", friction=mu_s, friction_kinetic=mu_k,
+                    decay=cfg.decay, stiffness_scale=cfg.contact_stiffness, check_overlap=False)
+    sim.add_contact("snow", "pavement", name="snow_pavement", check_overlap=False)
+    sim.add_contact("tire", "pavement", name="tire_pavement", check_overlap=False)
+    # the tire must start clear of the snow (the gap is >= 0 by validation;
+    # this catches a bed built over the tire by other means)
+    snow_top = float(np.asarray(sim.snow.positions)[:, 2].max())
+    if snow_top > z_low:
+        raise InputError(f"the tire starts inside the snow: lug tips at z = {z_low:.4g} m, "
+                         f"snow particles up to z = {snow_top:.4g} m")
+    rim = _Rim(tire, cfg)
+    sim._snow_x0 = np.array(sim.snow.by_id("positions"))   # build order, for the rut
+    for c in sim.contacts.values():
+        c.core.moment_center = [0.0, 0.0, 0.0]
+    geo = {"z_low": z_low, "z_top": z_top, "z_bottom": z_bottom, "x0": x0, "length": length,
+           "rim_z0": float(tire.core.rigid_center[2]),
+           "unloaded_radius": lug_tip_radius(x, outer)}
+    return sim, tire, rim, geo
+
+
+class _Progress:
+    def __init__(self, total: float, quiet: bool, stream=sys.stderr):
+        self.total, self.quiet, self.stream = total, quiet, stream
+        self.last = -1
+        self.t0 = _time.perf_counter()
+
+    def update(self, t: float, note: str = "") -> None:
+        if self.quiet:
+            return
+        pct = int(100 * min(t / self.total, 1.0))
+        if pct == self.last:
+            return
+        self.last = pct
+        n = pct // 4
+        el = _time.perf_counter() - self.t0
+        self.stream.write(f"\r[{'#' * n}{'.' * (25 - n)}] {pct:3d}%  t = {t * 1e3:6.1f} ms  "
+                          f"{el:6.1f} s  {note}")
+        self.stream.flush()
+        if pct >= 100:
+            self.stream.write("\n")
+
+
+def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
+              quiet: bool = True, progress: bool | None = None) -> DriveResult:
+    """Run a drive; returns a DriveResult (and writes ``out``/drive.h5 and the
+    ParaView series ``out``/paraview/{snow,tire}.pvd when ``out`` is given).
+
+    Args:
+        cfg: DriveConfig (default: the reduced drive).
+        out: output folder, or None for no files.
+        quiet: no printed lines; progress: show a progress bar on stderr
+            (default: not quiet).
+    """
+    cfg = (cfg or DriveConfig()).validate()
+    t_wall = _time.perf_counter()
+    if cfg.radius == "rolling":
+        rr = rolling_radius(cfg)
+        radius = rr["radius"]
+    else:
+        rr = None
+    sim, tire, rim, geo = build_drive(cfg)
+    if cfg.radius == "unloaded":
+        radius = geo["unloaded_radius"]
+    elif rr is None:
+        radius = float(cfg.radius)
+    t_setup = _time.perf_counter() - t_wall
+    contacts = sim.contacts
+    writers = []
+    if out is not None:
+        from .io import MeshSeriesWriter, ParticleSeriesWriter
+        out = Path(out)
+        if cfg.paraview_every > 0:
+            writers = [ParticleSeriesWriter(out / "paraview", prefix="snow"),
+                       MeshSeriesWriter(out / "paraview", sim.bodies["tire"], prefix="tire")]
+    prog = _Progress(cfg.duration, quiet if progress is None else not progress)
+    c = tire.core
+    # settle: force-controlled descent, then the rim is released (free z
+    # under the axle load) for the last SETTLE_HOLD of the settle phase
+    t_release = cfg.settle_time * (1.0 - SETTLE_HOLD)
+    omega_full = _spin(cfg, cfg.speed, radius)
+    t_ramp0 = cfg.settle_time
+    t_steady0 = cfg.settle_time + cfg.ramp_time
+    t_end = cfg.duration
+    rows: list[dict] = []
+
+    def integrals():
+        d = {"t": sim.time, "rim_t": c.rigid_elapsed,
+             "rim_react": np.array(c.rigid_reaction_impulse)}
+        for name, h in contacts.items():
+            d[name] = (h.core.elapsed, np.array(h.core.impulse), h.core.area_time)
+        return d
+
+    prev = integrals()
+    next_out = cfg.output_interval
+    next_pv = 0.0
+    t_out_wall = 0.0
+    fz_now = 0.0
+    released = False
+    while sim.time < t_end - 1e-12:
+        t = sim.time
+        if t < t_release:
+            rim.settle(fz_now, cfg.settle_speed)
+        else:
+            if not released:
+                rim.release()
+                released = True
+            s = _smooth((t - t_ramp0) / cfg.ramp_time) if t >= t_ramp0 else 0.0
+            free = cfg.slip is None and t >= t_steady0
+            rim.set(cfg.speed * s, None if free else omega_full * s, 1.0)
+        i_st = (contacts["snow_tire"].core.elapsed, np.array(contacts["snow_tire"].core.impulse))
+        i_tp = (contacts["tire_pavement"].core.elapsed,
+                np.array(contacts["tire_pavement"].core.impulse))
+        sim.advance(until=min(t + CONTROL_INTERVAL, t_end), record_every=10**9)
+        fz_now = _fz_since(contacts, i_st, i_tp)
+        if sim.time >= next_out - 1e-12 or sim.time >= t_end - 1e-12:
+            t0w = _time.perf_counter()
+            cur = integrals()
+            rows.append(_row(cfg, sim, tire, geo, radius, prev, cur))
+            prev = cur
+            next_out += cfg.output_interval
+            t_out_wall += _time.perf_counter() - t0w
+            r = rows[-1]
+            prog.update(sim.time, f"Fx {r['net_traction']:8.1f} N  Fz {r['vertical_force']:7.1f} N"
+                                  f"  sinkage {1e3 * r['sinkage']:5.1f} mm")
+        if writers and sim.time >= next_pv - 1e-12:
+            t0w = _time.perf_counter()
+            for w in writers:
+                w.write(sim)
+            next_pv += cfg.paraview_every
+            t_out_wall += _time.perf_counter() - t0w
+    series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS}
+    steady = _steady(cfg, series, radius, t_steady0, t_end)
+    rut = rut_profile(sim, tire, cfg, geo)
+    info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
+    res = DriveResult(series, steady, rut, info, cfg.to_dict(), sim.config())
+    if out is not None:
+        res.save(Path(out) / "drive.h5")
+    return res
+
+
+def _fz_since(contacts, i_st, i_tp) -> float:
+    """Mean vertical contact force on the tire (N) since the impulses i_st, i_tp."""
+    st, tp = contacts["snow_tire"].core, contacts["tire_pavement"].core
+    f = 0.0
+    if st.elapsed > i_st[0]:
+        f += (st.impulse[2] - i_st[1][2]) / (st.elapsed - i_st[0])
+    if tp.elapsed > i_tp[0]:
+        f -= (tp.impulse[2] - i_tp[1][2]) / (tp.elapsed - i_tp[0])
+    return f
+
+
+def _mean(prev, cur, name):
+    dt = cur[name][0] - prev[name][0]
+    if dt <= 0:
+        return np.zeros(3), 0.0
+    return (cur[name][1] - prev[name][1]) / dt, (cur[name][2] - prev[name][2]) / dt
+
+
+def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
+    c = tire.core
+    f_st, a_st = _mean(prev, cur, "snow_tire")          # snow on the tire
+    f_tp, a_tp = _mean(prev, cur, "tire_pavement")      # tire on the pavement
+    dtr = cur["rim_t"] - prev["rim_t"]
+    react = (cur["rim_react"] - prev["rim_react"]) / dtr if dtr > 0 else np.zeros(6)
+    net = f_st[0] - f_tp[0]
+    fz = f_st[2] - f_tp[2]
+    torque = react[4]
+    gross = torque / radius
+    e_t = tire.body.energies()
+    e_s = sim.snow.energies()
+    ce = {k: 0.0 for k in ("friction", "damping", "stored")}
+    for h in sim.contacts.values():
+        en = h.core.energy
+        ce["friction"] += en.friction_dissipation
+        ce["damping"] += en.damping_dissipation
+        ce["stored"] += en.stored
+    v, om = c.rigid_velocity[0], c.rigid_velocity[4]
+    return {
+        "time": sim.time, "net_traction": net, "gross_traction": gross,
+        "motion_resistance": gross - net, "vertical_force": fz, "rim_torque": torque,
+        "rim_reaction_x": react[0], "rim_reaction_z": react[2],
+        "adhesion": net / fz if fz > 0 else math.nan,
+        "gross_adhesion": gross / fz if fz > 0 else math.nan,
+        "contact_area": a_st + a_tp, "sinkage": (geo["rim_z0"] - cfg.gap) - c.rigid_center[2],
+        "rim_z": c.rigid_center[2], "speed": v, "spin": om,
+        "slip": slip_ratio(v, om, radius, cfg.slip_definition) if v > 0 and om > 0 else math.nan,
+        "snow_force_x": f_st[0], "snow_force_z": f_st[2], "pavement_force_x": -f_tp[0],
+        "pavement_force_z": -f_tp[2], "snow_contact_area": a_st, "pavement_contact_area": a_tp,
+        "tire_kinetic_energy": e_t["kinetic"], "tire_internal_energy": e_t["internal"],
+        "tire_hourglass_energy": e_t["hourglass"], "tire_external_work": e_t["external_work"],
+        "snow_kinetic_energy": e_s["kinetic"], "snow_elastic_energy": e_s["elastic"],
+        "snow_plastic_dissipation": e_s["plastic"], "snow_viscous_dissipation": e_s["viscous"],
+        "snow_gravity_work": e_s["gravity_work"],
+        "contact_friction_dissipation": ce["friction"],
+        "contact_damping_dissipation": ce["damping"], "contact_stored_energy": ce["stored"],
+    }
+
+
+def steady_window(cfg: DriveConfig, contact_length: float) -> tuple[float, float]:
+    """(start, end) s of the steady window: from the transit of the front
+    contact length ``contact_length`` (m) after the ramp (the patch then lies
+    on snow the ramp did not touch) to the end; it starts no earlier than the
+    last 70 % and no later than the last 50 % of the steady phase."""
+    t0 = cfg.settle_time + cfg.ramp_time
+    t1 = cfg.duration
+    start = max(t0 + contact_length / cfg.speed, t1 - 0.7 * cfg.steady_time)
+    return min(start, t1 - 0.5 * cfg.steady_time), t1
+
+
+def lug_period(cfg: DriveConfig, omega: float) -> float:
+    """Time (s) between two lugs passing (15 pitches on the 600-12; the
+    polished tire's body mesh has the same pitch structure)."""
+    from .tire import paper_tread
+    n = paper_tread("radial", 0.017).pitch_count
+    return 2.0 * math.pi / (abs(omega) * n)
+
+
+def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
+    t = series["time"]
+    dt = np.diff(t, prepend=t[0] - cfg.output_interval)
+    omega = float(np.nanmean(series["spin"][t > t_steady0])) if np.any(t > t_steady0) else 1.0
+    period = lug_period(cfg, omega)
+    # front contact length: about sqrt(2 R delta) (the half chord of a wheel
+    # sunk by delta), delta the steady sinkage
+    sink = float(np.nanmean(series["sinkage"][t > t_steady0]))
+    lc = math.sqrt(2.0 * radius * max(sink, 1e-3))
+    win = steady_window(cfg, lc)
+    out = {}
+    for k in STEADY:
+        out[k] = batch_means(t, series[k], win, period, dt=dt)
+    return out
+
+
+def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
+    """The rut after the tire passed: along the track centre (|y| below a
+    quarter of the tread width), in bins of one spacing along x, the snow
+    surface height (top particle centre + half a layer, m), rut depth (the
+    initial top minus that, m) and the mean x displacement of the surface
+    particles (m), from the start position to one contact length behind the
+    tire.  mean_depth: the mean over the part the tire crossed in steady
+    driving."""
+    snow = sim.snow
+    x = np.array(snow.positions)
+    ref = getattr(sim, "_snow_x0", None)
+    ids = np.asarray(snow.id)
+    half_track = 0.25 * tire.mesh.construction.tread_width
+    sel = np.abs(x[:, 1]) < half_track
+    dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
+    rim_x = float(tire.core.rigid_center[0])
+    r = geo["unloaded_radius"]
+    x_hi = rim_x - 0.5 * r
+    edges = np.arange(geo["x0"], x_hi + cfg.spacing, cfg.spacing)
+    if len(edges) < 2:
+        return {"profile": {}, "mean_depth": math.nan}
+    b = np.digitize(x[sel, 0], edges) - 1
+    ok = (b >= 0) & (b < len(edges) - 1)
+    zsel = x[sel, 2][ok]
+    bb = b[ok]
+    top = np.full(len(edges) - 1, np.nan)
+    np.fmax.at(top, bb, zsel)
+    surface = top + 0.5 * dz
+    depth = geo["z_top"] - surface
+    disp = np.full(len(edges) - 1, np.nan)
+    if ref is not None:
+        x_ref = np.asarray(ref)[ids]
+        ux = (x[:, 0] - x_ref[:, 0])[sel][ok]
+        near_top = zsel >= top[bb] - 0.5 * dz
+        s = np.bincount(bb[near_top], ux[near_top], minlength=len(edges) - 1)
+        n = np.bincount(bb[near_top], minlength=len(edges) - 1)
+        disp = np.where(n > 0, s / np.maximum(n, 1), np.nan)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    # the part crossed in steady driving
+    x_steady = cfg.speed * 0.5 * cfg.ramp_time
+    m = centres >= x_steady
+    mean_depth = float(np.nanmean(depth[m])) if m.any() else math.nan
+    return {"profile": {"x": (centres, "m"), "surface_height": (surface, "m"),
+                        "rut_depth": (depth, "m"), "displacement_x": (disp, "m")},
+            "mean_depth": mean_depth, "steady_from_x": x_steady}
+
+
+def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> dict:
+    clocks = sim.clock_report()
+    c = tire.core
+    body_time = {n: clocks[n]["wall_time_s"] for n in sim.bodies}
+    contact_time = {n: clocks[n]["wall_time_s"] for n in sim.contacts if n in clocks}
+    fz = steady["vertical_force"].mean
+    info = {
+        "radius": radius, "radius_kind": cfg.radius if isinstance(cfg.radius, str) else "given",
+        "unloaded_radius": geo["unloaded_radius"],
+        "rolling_radius_run": rr, "tire_weight_N": _tire_weight(tire, cfg),
+        "axle_load_N": cfg.load - _tire_weight(tire, cfg),
+        "omega_rad_s": _spin(cfg, cfg.speed, radius) if cfg.slip is not None else None,
+        "steps": {n: int(clocks[n]["steps"]) for n in sim.bodies},
+        "dt_s": {n: float(clocks[n]["dt_s"]) for n in sim.bodies},
+        "ratio": {n: int(clocks[n]["ratio"]) for n in sim.bodies},
+        "wall_time_s": _time.perf_counter() - t_wall, "setup_time_s": t_setup,
+        "time_split_s": {"sph": body_time.get("snow", 0.0), "fe": body_time.get("tire", 0.0),
+                         "contact": float(sum(contact_time.values())), "output": t_out},
+        "contact_time_s": contact_time,
+        "particles": int(sim.snow.n), "elements": int(c.n_elements),
+        "added_mass_kg": float(c.added_mass), "tire_mass_kg": float(c.physical_mass),
+        "vertical_balance": {
+            "vertical_force_N": fz, "load_N": cfg.load,
+            "rim_support_plus_weight_N": -steady["rim_reaction_z"].mean + _tire_weight(tire, cfg),
+        },
+        "bed": {k: geo[k] for k in ("x0", "length", "z_top", "z_bottom")},
+        "drucker_unstable_elements": tire.drucker_report(),
+        "max_snow_penetration_m": {n: float(h.core.max_penetration)
+                                   for n, h in sim.contacts.items()},
+    }
+    # pass-through checks at the end: particle centres below the pavement by
+    # more than half a layer, or behind the tire surface by more than their
+    # contact thickness
+    z = np.asarray(sim.snow.positions)[:, 2]
+    dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
+    info["particles_below_pavement"] = int(np.sum(z < geo["z_bottom"] - 0.5 * dz))
+    st = sim.contacts["snow_tire"].core
+    n_in, deepest, _, _ = st.overlap(st.params.law.contact_distance)
+    info["particles_inside_tire"] = int(n_in)
+    info["deepest_inside_tire_m"] = float(deepest)
+    return info
+
+
+__all__ = ["DriveConfig", "DriveResult", "run_drive", "build_drive", "rolling_radius",
+           "inflated_positions", "slip_ratio", "rut_profile", "steady_window", "lug_period",
+           "SERIES_UNITS", "STEADY", "TREADS", "SLIP_DEFINITIONS"]

@@ -1,0 +1,119 @@
+"""Steady-state statistics of correlated time series (drives, rigs).
+
+A drive's traction is sampled as interval means (one per output interval),
+and consecutive samples are correlated: the lugs pass at about 80 Hz at
+8.33 m/s, so a sample carries the phase of the lug passage.  The standard
+error of a steady mean is therefore computed from *batch means* over whole
+periods of that passage (Flyvbjerg & Petersen 1989, J. Chem. Phys. 91, 461;
+Law & Kelton, *Simulation Modeling and Analysis*, ch. 9): the window is cut
+into B batches of whole periods, and SE = std(batch means, ddof=1) / sqrt(B).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._validate import InputError
+
+
+@dataclass
+class SteadyMean:
+    """A steady-state average with its uncertainty.
+
+    mean: the time-weighted mean over the window (unit of the series).
+    se: standard error from batch means (same unit); NaN with fewer than 2 batches.
+    window: (start, end) times of the window (s).
+    n_batches: batches used; batch_length: s, each a whole number of periods.
+    """
+
+    mean: float
+    se: float
+    window: tuple
+    n_batches: int
+    batch_length: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def interval_means(elapsed, integral) -> np.ndarray:
+    """Interval means of a quantity from its running integral.
+
+    Args:
+        elapsed: (K,) running integration time (s) at each sample.
+        integral: (K,) or (K, m) running integral (quantity x s) at the samples.
+    Returns:
+        (K-1,) or (K-1, m): the mean over each interval between samples;
+        NaN where no time passed.
+    """
+    t = np.asarray(elapsed, dtype=float)
+    q = np.asarray(integral, dtype=float)
+    dt = np.diff(t)
+    dq = np.diff(q, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = dq / (dt if dq.ndim == 1 else dt[:, None])
+    out[dt <= 0.0] = np.nan
+    return out
+
+
+def batch_means(t_end, values, window, period, *, dt=None, min_batches: int = 2) -> SteadyMean:
+    """Steady mean and batch-means standard error of interval-mean samples.
+
+    Args:
+        t_end: (K,) end time of each sample's interval (s).
+        values: (K,) interval means.
+        window: (start, end) s: only intervals lying wholly inside count.
+        period: s, the correlation period (the lug passage); each batch is the
+            largest whole number of periods that gives at least ``min_batches``
+            batches (at least one period each).
+        dt: (K,) interval lengths (s); default from the differences of t_end
+            (the first interval then takes the second's length).
+    Returns:
+        SteadyMean.  With fewer than ``min_batches`` whole periods in the
+        window, se is NaN and n_batches says how many there were.
+    """
+    t = np.asarray(t_end, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.shape != v.shape or t.ndim != 1:
+        raise InputError(f"t_end and values must be equal 1D arrays, got {t.shape}, {v.shape}")
+    if not (period > 0.0 and math.isfinite(period)):
+        raise InputError(f"period must be a positive time in s, got {period!r}")
+    lo, hi = float(window[0]), float(window[1])
+    if not hi > lo:
+        raise InputError(f"window end {hi} s must exceed its start {lo} s")
+    if dt is None:
+        dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if t.size > 1 else 0.0))
+    dt = np.asarray(dt, dtype=float)
+    t0 = t - dt
+    sel = (t0 >= lo - 1e-12) & (t <= hi + 1e-12) & np.isfinite(v) & (dt > 0.0)
+    if not sel.any():
+        raise InputError(f"no samples lie inside the window [{lo}, {hi}] s")
+    ts, vs, ws = t[sel], v[sel], dt[sel]
+    start = float((ts - ws).min())
+    span = float(ts.max()) - start
+    mean = float(np.sum(vs * ws) / np.sum(ws))
+    n_periods = int(math.floor(span / period + 1e-9))
+    if n_periods < min_batches:
+        return SteadyMean(mean, math.nan, (start, start + span), n_periods, period)
+    per_batch = max(1, n_periods // min_batches) if n_periods < 2 * min_batches else 1
+    # as many batches as whole periods allow (one period each) unless that
+    # leaves fewer than min_batches
+    n_b = n_periods // per_batch
+    blen = per_batch * period
+    means = []
+    mid = ts - 0.5 * ws
+    for b in range(n_b):
+        a = start + b * blen
+        m = (mid >= a) & (mid < a + blen)
+        if m.any():
+            means.append(float(np.sum(vs[m] * ws[m]) / np.sum(ws[m])))
+    means = np.asarray(means)
+    se = float(np.std(means, ddof=1) / math.sqrt(len(means))) if len(means) >= 2 else math.nan
+    return SteadyMean(mean, se, (start, start + n_b * blen), len(means), blen)
+
+
+def differs(a: SteadyMean, b: SteadyMean, k: float = 2.0) -> bool:
+    """True when |a - b| > k sqrt(se_a^2 + se_b^2) (k = 2 by default)."""
+    return abs(a.mean - b.mean) > k * math.hypot(a.se, b.se)

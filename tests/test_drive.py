@@ -1,0 +1,175 @@
+"""The tire-on-snow drive (issue 10): input checks, steady statistics, and one
+shared reduced drive (budget: about 3 minutes on 2 cores for the shared runs,
+the inflation and the free-rolling radius run included).
+
+Physics asserted on the shared drive:
+* vertical momentum balance: the vertical contact forces on the tire equal
+  the rim's support plus the weight of tire and rim (steady means);
+* the wheel load is carried: F_z equals the configured load;
+* no particle passes through the pavement or the tire;
+* at S_R = 0.2 the net traction is positive and mu_L lies in the band of
+  VALIDATION.md B4 (peak mu 0.15-0.40 on snow);
+* the rim spins at the slip's definition.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from snowtire import InputError
+from snowtire.drive import DriveConfig, run_drive, slip_ratio
+from snowtire.stats import batch_means, interval_means
+
+
+# ------------------------------------------------------------ bad input
+@pytest.mark.parametrize("kw, field", [
+    ({"slip": 1.0}, "slip"), ({"slip": 1.2}, "slip"), ({"load": -10.0}, "load"),
+    ({"speed": -1.0}, "speed"), ({"pressure": -2e5}, "pressure"), ({"gap": -0.002}, "inside"),
+    ({"depth": 0.005}, "depth"), ({"bed_length": 0.3}, "bed_length"),
+    ({"slip_definition": "sideways"}, "slip_definition"), ({"tread": "knobbly"}, "tread"),
+])
+def test_bad_drive_input_is_refused_naming_the_field(kw, field):
+    with pytest.raises(InputError, match=field):
+        DriveConfig(**kw).validate()
+
+
+def test_cli_help_gives_every_option_a_unit(capsys):
+    from snowtire.__main__ import main
+    with pytest.raises(SystemExit):
+        main(["drive", "--help"])
+    text = capsys.readouterr().out
+    for opt, unit in [("--tread-height", "mm"), ("--load", "N"), ("--pressure", "kPa"),
+                      ("--depth", "mm"), ("--slip", "-"), ("--speed", "m/s"),
+                      ("--resolution", "-"), ("--duration", "ms"), ("--spacing", "mm")]:
+        i = text.index(f"\n  {opt} ")          # the option's own help entry
+        j = text.find("\n  --", i + 3)
+        assert f"({unit}" in text[i:j], opt
+
+
+def test_cli_bad_input_exits_with_a_message(capsys):
+    from snowtire.__main__ import main
+    with pytest.raises(SystemExit) as e:
+        main(["drive", "--slip", "1.0", "--no-progress"])
+    assert e.value.code == 2
+    assert "slip" in capsys.readouterr().err
+
+
+def test_slip_definitions_round_trip():
+    from snowtire.drive import _spin
+    for definition in ("driving", "sae"):
+        cfg = DriveConfig(slip=0.2, slip_definition=definition)
+        omega = _spin(cfg, 8.33, 0.29)
+        assert slip_ratio(8.33, omega, 0.29, definition) == pytest.approx(0.2, rel=1e-12)
+    # the two differ: driving 0.2 is SAE 0.25 (omega R = v / 0.8)
+    cfg = DriveConfig(slip=0.2)
+    assert slip_ratio(8.33, _spin(cfg, 8.33, 0.29), 0.29, "sae") == pytest.approx(0.25)
+
+
+# ------------------------------------------------------ steady statistics
+def test_interval_means_of_a_running_integral():
+    t = np.linspace(0.0, 1.0, 11)
+    q = 3.0 * t + 2.0 * t**2           # integral of 3 + 4 t
+    m = interval_means(t, q)
+    mid = 0.5 * (t[1:] + t[:-1])
+    assert np.allclose(m, 3.0 + 4.0 * mid, rtol=1e-12)
+
+
+def test_batch_means_standard_error_matches_iid_theory():
+    # a periodic signal plus white noise: the mean over whole periods is the
+    # offset, and the batch-means SE estimates sigma / sqrt(n) of the noise
+    rng = np.random.default_rng(1)
+    period, dt = 0.012, 5e-4
+    t = np.arange(1, 24001) * dt
+    sigma = 10.0
+    v = 100.0 + 50.0 * np.sin(2 * np.pi * t / period) + rng.normal(0.0, sigma, t.size)
+    m = batch_means(t, v, (0.0, t[-1]), period * 5)
+    assert m.mean == pytest.approx(100.0, abs=4 * sigma / math.sqrt(t.size))
+    assert m.se == pytest.approx(sigma / math.sqrt(t.size), rel=0.35)
+
+
+def test_batch_means_sees_correlation_that_iid_would_miss():
+    # a slow random walk around a mean: the batch SE is far above the naive one
+    rng = np.random.default_rng(2)
+    t = np.arange(1, 4001) * 1e-3
+    v = np.cumsum(rng.normal(0.0, 1.0, t.size))
+    m = batch_means(t, v, (0.0, t[-1]), 0.1)
+    naive = np.std(v) / math.sqrt(t.size)
+    assert m.se > 3.0 * naive
+
+
+# ------------------------------------------------------- the shared drive
+@pytest.fixture(scope="session")
+def drive(tmp_path_factory):
+    """The reduced default drive (the README's ``snowtire drive``), computed
+    from scratch: its own cache folder, so inflation and the free-rolling
+    radius run are part of it."""
+    import os
+    cache = tmp_path_factory.mktemp("cache")
+    old = os.environ.get("SNOWTIRE_CACHE")
+    os.environ["SNOWTIRE_CACHE"] = str(cache)
+    out = tmp_path_factory.mktemp("drive")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cfg = DriveConfig()
+            res = run_drive(cfg, out=out)
+    finally:
+        if old is None:
+            os.environ.pop("SNOWTIRE_CACHE", None)
+        else:
+            os.environ["SNOWTIRE_CACHE"] = old
+    return cfg, res, out
+
+
+def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):
+    cfg, res, _ = drive
+    st = res.steady
+    fz = st["vertical_force"]
+    support = -st["rim_reaction_z"].mean + res.info["tire_weight_N"]
+    # steady: no mean vertical acceleration of the wheel
+    assert fz.mean == pytest.approx(support, rel=0.03)
+    # and the wheel load is what the ground carries
+    assert fz.mean == pytest.approx(cfg.load, rel=0.05)
+
+
+def test_net_traction_and_adhesion_at_the_adhesion_peak_slip(drive):
+    cfg, res, _ = drive
+    st = res.steady
+    assert st["net_traction"].mean > 2.0 * st["net_traction"].se
+    assert 0.15 <= st["adhesion"].mean <= 0.40      # VALIDATION.md B4 band
+    # gross traction exceeds net traction by the motion resistance
+    assert st["motion_resistance"].mean == pytest.approx(
+        st["gross_traction"].mean - st["net_traction"].mean, rel=1e-9)
+
+
+def test_rim_spins_at_the_configured_slip(drive):
+    cfg, res, _ = drive
+    t = res.series["time"]
+    steady = t > cfg.settle_time + cfg.ramp_time
+    s = res.series["slip"][steady]
+    assert np.allclose(s, cfg.slip, atol=1e-9)
+
+
+def test_no_particle_passes_through_the_pavement_or_the_tire(drive):
+    cfg, res, _ = drive
+    pen = res.info["max_snow_penetration_m"]
+    # penalty overlap stays a fraction of the contact distance (half a cell)
+    assert pen["snow_pavement"] < 0.5 * cfg.spacing
+    assert res.info["particles_below_pavement"] == 0
+    assert res.info["particles_inside_tire"] == 0
+
+
+def test_results_file_has_units_and_reads_back(drive):
+    from snowtire import read_history
+    cfg, res, out = drive
+    arrays, units, conf = read_history(out / "drive.h5")
+    for k in ("net_traction", "vertical_force", "sinkage", "adhesion", "rim_torque"):
+        assert k in arrays and units[k]
+    assert units["net_traction"] == "N" and units["sinkage"] == "m"
+    assert conf["drive"]["load"] == cfg.load
+    assert conf["steady"]["net_traction"]["mean"] == pytest.approx(
+        res.steady["net_traction"].mean)
+    assert (out / "paraview" / "snow.pvd").exists() and (out / "paraview" / "tire.pvd").exists()
