@@ -100,28 +100,41 @@ def test_batch_means_sees_correlation_that_iid_would_miss():
     assert m.se > 3.0 * naive
 
 
-# ------------------------------------------------------- the shared drive
+# ------------------------------------------------------- the shared drives
 @pytest.fixture(scope="session")
-def drive(tmp_path_factory):
-    """The reduced default drive (the README's ``snowtire drive``), computed
-    from scratch: its own cache folder, so inflation and the free-rolling
-    radius run are part of it."""
+def drive_cache(tmp_path_factory):
+    """A fresh cache folder for the session: inflation and the free-rolling
+    radius runs are computed from scratch, once per tire set-up."""
     import os
     cache = tmp_path_factory.mktemp("cache")
     old = os.environ.get("SNOWTIRE_CACHE")
     os.environ["SNOWTIRE_CACHE"] = str(cache)
+    yield cache
+    if old is None:
+        os.environ.pop("SNOWTIRE_CACHE", None)
+    else:
+        os.environ["SNOWTIRE_CACHE"] = old
+
+
+def _run(cfg, out=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return run_drive(cfg, out=out)
+
+
+@pytest.fixture(scope="session")
+def drive(drive_cache, tmp_path_factory):
+    """The reduced default drive (the README's ``snowtire drive``)."""
     out = tmp_path_factory.mktemp("drive")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            cfg = DriveConfig()
-            res = run_drive(cfg, out=out)
-    finally:
-        if old is None:
-            os.environ.pop("SNOWTIRE_CACHE", None)
-        else:
-            os.environ["SNOWTIRE_CACHE"] = old
-    return cfg, res, out
+    cfg = DriveConfig()
+    return cfg, _run(cfg, out), out
+
+
+@pytest.fixture(scope="session")
+def polished_drive(drive_cache):
+    """The same drive on the polished (lug-less) tire."""
+    cfg = DriveConfig(tread="polished", tread_height=0.0)
+    return cfg, _run(cfg)
 
 
 def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):
@@ -173,3 +186,17 @@ def test_results_file_has_units_and_reads_back(drive):
     assert conf["steady"]["net_traction"]["mean"] == pytest.approx(
         res.steady["net_traction"].mean)
     assert (out / "paraview" / "snow.pvd").exists() and (out / "paraview" / "tire.pvd").exists()
+
+
+def test_lugs_give_more_traction_than_a_polished_tread(drive, polished_drive):
+    # paper section 4.2.1: 1360 N with a tread pattern against 907 N polished
+    from snowtire.stats import differs
+    lug, pol = drive[1].steady["net_traction"], polished_drive[1].steady["net_traction"]
+    assert lug.mean > pol.mean and differs(lug, pol)
+
+
+def test_energy_balance_of_the_drive(drive):
+    cfg, res, _ = drive
+    eb = res.info["energy_balance"]
+    assert eb["residual_over_external_work"] < 0.05
+    assert eb["friction_dissipation_J"] >= 0.0

@@ -117,6 +117,8 @@ void bind_fem(py::module_& m) {
       .def("kinetic_energy_at_forces", &FEBody::kinetic_energy_at_forces)
       .def("hourglass_energy", &FEBody::hourglass_energy)
       .def("external_work", &FEBody::external_work)
+      .def("contact_work", &FEBody::contact_work,
+           "Part of external_work done by the interactions on the free nodes (J).")
       .def("evaluate", &FEBody::evaluate)
       .def("set_prescribed",
            [](FEBody& b, larr nodes, darr vel, std::array<bool, 3> dofs) {

@@ -523,7 +523,8 @@ void FEBody::compute_forces(double t, double /*dt_prev*/) {
 }
 
 void FEBody::integrate(double dt_kick, double dt) {
-  double wext = 0.0, ekn = 0.0, edmp = 0.0;
+  double wext = 0.0, ekn = 0.0, edmp = 0.0, wcon = 0.0;
+  const double g0 = params.gravity[0], g1 = params.gravity[1], g2 = params.gravity[2];
   // v^n = v^(n-1/2) + (dt_prev / 2) a^n: the velocity at the force time, so
   // that kinetic_energy_at_forces() and internal_energy() refer to one instant
   const double half_prev = dt_kick - 0.5 * dt;
@@ -531,9 +532,10 @@ void FEBody::integrate(double dt_kick, double dt) {
   // damping -alpha m v, implicit in v (unconditionally stable):
   // v+ = (v- (1 - alpha dt/2) + dt a) / (1 + alpha dt/2)
   const double dm = 1.0 - 0.5 * alpha * dt_kick, idp = 1.0 / (1.0 + 0.5 * alpha * dt_kick);
-#pragma omp parallel for reduction(+ : wext, ekn, edmp) schedule(static) if (ne_ >= kParallelMin)
+#pragma omp parallel for reduction(+ : wext, ekn, edmp, wcon) schedule(static) if (ne_ >= kParallelMin)
   for (std::size_t i = 0; i < n_; ++i) {
     if (is_rigid_[i]) continue;
+    const double gi[3] = {g0, g1, g2};
     const double m = mass[i], im = 1.0 / m;  // mass is writable from Python: no cached inverse
     for (int c = 0; c < 3; ++c) {
       const std::size_t k = 3 * i + c;
@@ -550,6 +552,8 @@ void FEBody::integrate(double dt_kick, double dt) {
         const double vmid = 0.5 * (vold + vnew);
         edmp += alpha * m * vmid * vmid * dt_kick;
         wext += (f[k] - f_int_[k]) * vnew * dt;
+        // what the interactions added: everything but the body's own forces
+        wcon += (f[k] - f_int_[k] - f_ext[k] - f_load_[k] - m * gi[c]) * vnew * dt;
         const double vn = vold + half_prev * (f[k] * im - alpha * vold);
         ekn += 0.5 * m * vn * vn;
       }
@@ -559,6 +563,7 @@ void FEBody::integrate(double dt_kick, double dt) {
   }
   if (!rigid_nodes_.empty()) integrate_rigid(dt_kick, dt, wext, ekn);
   w_ext_ += wext;
+  w_contact_ += wcon;
   e_damp_ += edmp;
   e_kin_n_ = ekn;
 }
@@ -593,9 +598,13 @@ void FEBody::integrate_rigid(double dt_kick, double dt, double& wext, double& ek
   for (int d = 0; d < 6; ++d) {
     vold[d] = rigid_velocity[d];
     if (rigid_prescribed[d]) {
-      // velocity held between calls: the support takes the tire's whole load
+      // the support takes the tire's whole load, plus the inertia of a
+      // change of the prescribed velocity since the last step (set from
+      // Python between steps: a speed or spin ramp); so its work includes
+      // the kinetic energy it gives the rim
+      vold[d] = rigid_v_last_[d];
       vnew[d] = rigid_velocity[d];
-      rigid_reaction[d] = -load[d];
+      rigid_reaction[d] = inertia[d] * (vnew[d] - vold[d]) / dt_kick - load[d];
     } else {
       // mass damping and the dashpot both centred (trapezoidal in v)
       const double c = 0.5 * rigid_damping[d] * dt_kick / inertia[d];
@@ -607,6 +616,7 @@ void FEBody::integrate_rigid(double dt_kick, double dt, double& wext, double& ek
     rigid_tire_force_impulse[d] += load[d] * dt_kick;
     wreact += rigid_reaction[d] * vnew[d] * dt;
     rigid_velocity[d] = vnew[d];
+    rigid_v_last_[d] = vnew[d];
     const double vn = 0.5 * (vold[d] + vnew[d]);
     if (d < 3) ekn += 0.5 * rigid_extra_mass_ * vn * vn;
     else ekn += 0.5 * rigid_extra_inertia_[d - 3] * vn * vn;
@@ -642,6 +652,7 @@ void FEBody::set_rigid(const std::vector<int64_t>& nodes, double extra_mass,
   rigid_r0_.clear();
   rigid_center = center;
   rigid_rotation = Mat3::Identity();
+  rigid_v_last_ = rigid_velocity;
   rigid_mass_ = extra_mass;
   for (const int64_t i : nodes) {
     if (i < 0 || i >= static_cast<int64_t>(n_)) {

@@ -75,6 +75,9 @@ SETTLE_MASS_DAMPING = 250.0
 #: fraction of the settle phase held with the rim free under the load
 #: after the force-controlled descent (the vertical bounce dies out in it)
 SETTLE_HOLD = 0.3
+#: particles slower than this (m/s) count for the rut surface (the rest are
+#: snow thrown by the lugs, still in flight)
+RUT_REST_SPEED = 0.5
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
@@ -106,7 +109,8 @@ class DriveConfig:
         bed_length (m; None: what the travel needs).
     Contact: snow_tire_friction (mu_s, mu_k; paper Table 5 0.30 / 0.15),
         decay (LS-DYNA DC, s/m; 0 keeps mu = mu_s), contact_stiffness (the
-        snow-tire SOFT=1 stiffness scale).
+        snow-tire SOFT=1 stiffness scale), contact_depth (m, the deepest
+        snow-tire penetration treated as contact; None: one spacing).
     Phases: settle_time, ramp_time, steady_time (s); settle_speed (m/s, the
         rim's descent speed while the ground carries nothing; it slows in
         proportion as the ground takes the load); gap (m, initial clearance
@@ -139,6 +143,7 @@ class DriveConfig:
     snow_tire_friction: tuple = (0.30, 0.15)
     decay: float = 0.0
     contact_stiffness: float = 0.1
+    contact_depth: float | None = None
     settle_time: float = 0.03
     settle_speed: float = 2.5
     ramp_time: float = 0.015
@@ -485,7 +490,8 @@ SERIES_UNITS = {
     "tire_external_work": "J", "snow_kinetic_energy": "J", "snow_elastic_energy": "J",
     "snow_plastic_dissipation": "J", "snow_viscous_dissipation": "J", "snow_gravity_work": "J",
     "contact_friction_dissipation": "J", "contact_damping_dissipation": "J",
-    "contact_stored_energy": "J",
+    "contact_stored_energy": "J", "external_work": "J", "energy_total": "J",
+    "energy_residual": "J",
 }
 #: series averaged in the steady window
 STEADY = ("net_traction", "gross_traction", "motion_resistance", "vertical_force",
@@ -589,8 +595,14 @@ def build_drive(cfg: DriveConfig):
     sim.add_symmetry_plane((x0, 0.0, 0.0), (1.0, 0.0, 0.0), name="end_xmin")
     sim.add_symmetry_plane((x0 + length, 0.0, 0.0), (-1.0, 0.0, 0.0), name="end_xmax")
     mu_s, mu_k = cfg.snow_tire_friction
+    # the deepest penetration treated as contact: one spacing (twice the
+    # particles' contact thickness; measured overlaps stay below 2.1 mm at
+    # 10 mm), not the default half segment (up to 37 mm on the coarse
+    # sidewall), which made 2-3x more particles candidates of the search
+    depth = cfg.contact_depth if cfg.contact_depth is not None else cfg.spacing
     sim.add_contact("snow", "tire", name="snow_tire", friction=mu_s, friction_kinetic=mu_k,
-                    decay=cfg.decay, stiffness_scale=cfg.contact_stiffness, check_overlap=False)
+                    decay=cfg.decay, stiffness_scale=cfg.contact_stiffness, depth=depth,
+                    check_overlap=False)
     sim.add_contact("snow", "pavement", name="snow_pavement", check_overlap=False)
     sim.add_contact("tire", "pavement", name="tire_pavement", check_overlap=False)
     # the tire must start clear of the snow (the gap is >= 0 by validation;
@@ -719,10 +731,23 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
                 w.write(sim)
             next_pv += cfg.paraview_every
             t_out_wall += _time.perf_counter() - t0w
+    for r in rows:   # balance since the drive's start (the tire starts inflated)
+        r["energy_residual"] = ((r["energy_total"] - rows[0]["energy_total"])
+                                - (r["external_work"] - rows[0]["external_work"]))
     series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS}
     steady = _steady(cfg, series, radius, t_steady0, t_end)
     rut = rut_profile(sim, tire, cfg, geo)
     info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
+    w_ext = series["external_work"] - series["external_work"][0]
+    scale = float(np.max(np.abs(w_ext))) if len(w_ext) else 0.0
+    info["energy_balance"] = {
+        "external_work_J": float(w_ext[-1]) if len(w_ext) else 0.0,
+        "residual_J": float(series["energy_residual"][-1]) if len(w_ext) else 0.0,
+        "residual_over_external_work": (float(np.max(np.abs(series["energy_residual"]))) / scale
+                                        if scale > 0 else float("nan")),
+        "friction_dissipation_J": float(series["contact_friction_dissipation"][-1]
+                                        - series["contact_friction_dissipation"][0]),
+    }
     res = DriveResult(series, steady, rut, info, cfg.to_dict(), sim.config())
     if out is not None:
         res.save(Path(out) / "drive.h5")
@@ -784,6 +809,13 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         "snow_gravity_work": e_s["gravity_work"],
         "contact_friction_dissipation": ce["friction"],
         "contact_damping_dissipation": ce["damping"], "contact_stored_energy": ce["stored"],
+        # the work of everything outside the tire + snow + contact system:
+        # the rim supports (speed, spin, axle load, dashpot), gravity and the
+        # inflation pressure on the tire, gravity on the snow
+        "external_work": e_t["external_work"] - c.contact_work() + e_s["gravity_work"],
+        "energy_total": (e_t["kinetic"] + e_t["internal"] + e_t["hourglass"] + e_t["damping"]
+                         + e_s["kinetic"] + e_s["elastic"] + e_s["plastic"] + e_s["viscous"]
+                         + ce["friction"] + ce["damping"] + ce["stored"]),
     }
 
 
@@ -825,17 +857,20 @@ def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
 def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     """The rut after the tire passed: along the track centre (|y| below a
     quarter of the tread width), in bins of one spacing along x, the snow
-    surface height (top particle centre + half a layer, m), rut depth (the
-    initial top minus that, m) and the mean x displacement of the surface
-    particles (m), from the start position to one contact length behind the
-    tire.  mean_depth: the mean over the part the tire crossed in steady
+    surface height (top resting particle centre + half a layer, m; resting:
+    slower than RUT_REST_SPEED), rut depth (the initial top minus that, m;
+    negative where snow piled up) and the mean x displacement of the surface
+    particles (m), from the bed's rear end to half a radius behind the axle.  mean_depth: the mean over the part the tire crossed in steady
     driving."""
     snow = sim.snow
     x = np.array(snow.positions)
     ref = getattr(sim, "_snow_x0", None)
     ids = np.asarray(snow.id)
     half_track = 0.25 * tire.mesh.construction.tread_width
-    sel = np.abs(x[:, 1]) < half_track
+    # resting particles only: snow thrown by the lugs and still in flight
+    # would read as a surface above the rut
+    speed = np.linalg.norm(np.asarray(snow.velocities), axis=1)
+    sel = (np.abs(x[:, 1]) < half_track) & (speed < RUT_REST_SPEED)
     dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
     rim_x = float(tire.core.rigid_center[0])
     r = geo["unloaded_radius"]

@@ -96,6 +96,9 @@ class FEBody : public solver::Body {
   double internal_energy() const { return e_int_; }
   double hourglass_energy() const { return e_hg_; }
   double external_work() const { return w_ext_; }
+  // the part of external_work done by the interactions (contact, walls) on
+  // the free nodes: the rest is pressure, gravity, f_ext and the supports
+  double contact_work() const { return w_contact_; }
   double damping_energy() const { return e_damp_; }
   double physical_mass() const { return mass_physical_; }
   double added_mass() const { return mass_added_; }
@@ -194,7 +197,9 @@ class FEBody : public solver::Body {
   std::vector<double> rigid_r0_;  // 3 per rigid node, offsets in the body frame
   double rigid_extra_mass_ = 0.0, rigid_mass_ = 0.0;
   std::array<double, 3> rigid_extra_inertia_{0, 0, 0};
+  std::array<double, 6> rigid_v_last_{0, 0, 0, 0, 0, 0};  // velocities of the last update
   double mass_physical_ = 0.0, mass_added_ = 0.0;
+  double w_contact_ = 0.0;
   double e_int_ = 0.0, e_hg_ = 0.0, w_ext_ = 0.0, e_kin_n_ = 0.0, e_damp_ = 0.0;
   void integrate_rigid(double dt_kick, double dt, double& wext, double& ekn);
   void apply_pressure();
