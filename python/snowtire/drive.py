@@ -860,8 +860,8 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     surface height (top resting particle centre + half a layer, m; resting:
     slower than RUT_REST_SPEED), rut depth (the initial top minus that, m;
     negative where snow piled up) and the mean x displacement of the surface
-    particles (m), from the bed's rear end to half a radius behind the axle.  mean_depth: the mean over the part the tire crossed in steady
-    driving."""
+    particles (m), from the bed's rear end to half a radius behind the axle.
+    mean_depth: the mean over the part the tire crossed in steady driving."""
     snow = sim.snow
     x = np.array(snow.positions)
     ref = getattr(sim, "_snow_x0", None)
