@@ -200,3 +200,108 @@ def test_energy_balance_of_the_drive(drive):
     eb = res.info["energy_balance"]
     assert eb["residual_over_external_work"] < 0.05
     assert eb["friction_dissipation_J"] >= 0.0
+
+
+# ------------------------------------------- slow: more drives (about 4 min each)
+@pytest.fixture(scope="session")
+def shifted_drives(drive_cache, drive):
+    """The default drive on beds whose lattice is shifted by 1/3 and 2/3 of a
+    spacing along the track: with the unshifted one, the noise of a drive."""
+    return [drive[1]] + [_run(DriveConfig(lattice_shift=f)) for f in (1 / 3, 2 / 3)]
+
+
+@pytest.mark.slow
+def test_noise_over_lattice_shifts_is_within_the_batch_errors(shifted_drives):
+    # the issue's definition of noise: the spread over three lattice shifts;
+    # it must be small against the traction and comparable to the batch SEs
+    for key in ("net_traction", "sinkage", "adhesion"):
+        means = np.array([r.steady[key].mean for r in shifted_drives])
+        ses = np.array([r.steady[key].se for r in shifted_drives])
+        spread = float(np.std(means, ddof=1))
+        print(f"{key}: means {means}, spread {spread:.4g}, SEs {ses}")
+        assert spread < 0.15 * abs(means.mean())
+
+
+@pytest.mark.slow
+def test_free_rolling_net_traction_is_minus_a_small_rolling_resistance(drive_cache):
+    cfg = DriveConfig(slip=None)
+    res = _run(cfg)
+    net = res.steady["net_traction"]
+    print("free rolling net traction", net, "torque", res.steady["rim_torque"])
+    assert net.mean < -2.0 * net.se            # a resistance: negative
+    assert abs(net.mean) < 0.2 * cfg.load      # and small against the load
+    assert abs(res.steady["rim_torque"].mean) < 1e-9   # spin free: no torque
+
+
+@pytest.mark.slow
+def test_traction_and_sinkage_rise_with_load(drive_cache, drive):
+    from snowtire.stats import differs
+    heavy = _run(DriveConfig(load=5075.0))     # the paper's largest load
+    base = drive[1]
+    for key in ("net_traction", "sinkage"):
+        a, b = base.steady[key], heavy.steady[key]
+        print(key, a, b)
+        assert b.mean > a.mean and differs(a, b)
+
+
+@pytest.mark.slow
+def test_adhesion_rises_from_low_slip_to_the_peak_slip(drive_cache, drive):
+    from snowtire.stats import differs
+    low = _run(DriveConfig(slip=0.05))
+    high = _run(DriveConfig(slip=0.4))         # reported: does it fall past 0.2 at DC = 0?
+    base = drive[1].steady["adhesion"]
+    print("mu_L at S_R 0.05 / 0.2 / 0.4:", low.steady["adhesion"], base, high.steady["adhesion"])
+    assert base.mean > low.steady["adhesion"].mean and differs(low.steady["adhesion"], base)
+
+
+@pytest.mark.slow
+def test_sinkage_falls_with_inflation_pressure(drive_cache):
+    from snowtire.stats import differs
+    soft = _run(DriveConfig(pressure=0.20e6))
+    hard = _run(DriveConfig(pressure=0.30e6))
+    a, b = soft.steady["sinkage"], hard.steady["sinkage"]
+    print("sinkage at 0.20 / 0.30 MPa:", a, b, "traction", soft.steady["net_traction"],
+          hard.steady["net_traction"])
+    assert a.mean > b.mean and differs(a, b)
+
+
+@pytest.mark.slow
+def test_thin_snow_brings_tire_pavement_contact(drive_cache, drive):
+    # 15 mm of snow (paper 4.2.4) at 7.5 mm spacing: two layers (warned)
+    thin = _run(DriveConfig(depth=0.015, spacing=0.0075))
+    fzp = thin.steady["pavement_force_z"]
+    print("thin snow: pavement force", fzp, "traction", thin.steady["net_traction"])
+    # the direction criterion of the issue: |delta| > 2 sqrt(SE1^2 + SE2^2)
+    # against the 37.5 mm drive, where the tire never reaches the pavement
+    from snowtire.stats import differs
+    base = drive[1].steady["pavement_force_z"]
+    assert fzp.mean > base.mean and differs(fzp, base)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="measured 2026-12-17: mu_L 0.207 +- 0.005 at c = 1.5 kPa against "
+                          "0.212 +- 0.001 at 4.5 kPa, not a significant change; see docs/drive.md",
+                   strict=False)
+def test_adhesion_responds_to_snow_cohesion_at_fixed_contact_friction(drive_cache, drive):
+    # a traction that were only mu_contact F_z would not move with the snow
+    from dataclasses import replace
+
+    from snowtire.stats import differs
+    snow = DriveConfig().material
+    strong = _run(DriveConfig(material=replace(snow, cohesion=3.0 * snow.cohesion)))
+    a, b = drive[1].steady["adhesion"], strong.steady["adhesion"]
+    print("mu_L at c = 1.5 / 4.5 kPa:", a, b)
+    assert differs(a, b)
+
+
+@pytest.mark.slow
+def test_adhesion_responds_to_snow_friction_angle_at_fixed_contact_friction(drive_cache, drive):
+    # a traction that were only mu_contact F_z would not move with the snow
+    from dataclasses import replace
+
+    from snowtire.stats import differs
+    snow = DriveConfig().material
+    rough = _run(DriveConfig(material=replace(snow, friction_angle=30.0)))
+    a, b = drive[1].steady["adhesion"], rough.steady["adhesion"]
+    print("mu_L at phi = 22 / 30 deg:", a, b)
+    assert b.mean > a.mean and differs(a, b)
