@@ -75,9 +75,10 @@ SETTLE_MASS_DAMPING = 250.0
 #: fraction of the settle phase held with the rim free under the load
 #: after the force-controlled descent (the vertical bounce dies out in it)
 SETTLE_HOLD = 0.3
-#: particles slower than this (m/s) count for the rut surface (the rest are
-#: snow thrown by the lugs, still in flight)
+#: particles faster than this (m/s) count as still moving in the rut report
 RUT_REST_SPEED = 0.5
+#: percentile of the particle heights in a rut bin taken as its top layer
+RUT_SURFACE_PERCENTILE = 90.0
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
@@ -856,52 +857,68 @@ def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
 
 def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     """The rut after the tire passed: along the track centre (|y| below a
-    quarter of the tread width), in bins of one spacing along x, the snow
-    surface height (top resting particle centre + half a layer, m; resting:
-    slower than RUT_REST_SPEED), rut depth (the initial top minus that, m;
-    negative where snow piled up) and the mean x displacement of the surface
-    particles (m), from the bed's rear end to half a radius behind the axle.
-    mean_depth: the mean over the part the tire crossed in steady driving."""
+    quarter of the tread width), in bins of one spacing along x, from the
+    bed's rear end to half a radius behind the axle:
+
+    * surface_height (m): the RUT_SURFACE_PERCENTILE-th percentile of the
+      particle heights in the bin plus half a layer (the top layer of a bed
+      of >= 4 layers holds the top quarter of its particles; a percentile,
+      unlike the highest particle, ignores the few particles the lugs throw
+      up and that are still in flight);
+    * rut_depth (m): the initial top minus that; negative where snow piled up;
+    * displacement_x (m): mean x displacement of the particles above the
+      percentile height minus half a layer;
+    * moving_fraction (-): the share of the bin's particles faster than
+      RUT_REST_SPEED (snow still flowing when the run ended).
+
+    mean_depth: the mean rut depth over the part the tire crossed in steady
+    driving; moving_fraction_steady the same for the moving share."""
     snow = sim.snow
     x = np.array(snow.positions)
     ref = getattr(sim, "_snow_x0", None)
     ids = np.asarray(snow.id)
     half_track = 0.25 * tire.mesh.construction.tread_width
-    # resting particles only: snow thrown by the lugs and still in flight
-    # would read as a surface above the rut
     speed = np.linalg.norm(np.asarray(snow.velocities), axis=1)
-    sel = (np.abs(x[:, 1]) < half_track) & (speed < RUT_REST_SPEED)
+    sel = np.abs(x[:, 1]) < half_track
     dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
     rim_x = float(tire.core.rigid_center[0])
-    r = geo["unloaded_radius"]
-    x_hi = rim_x - 0.5 * r
+    x_hi = rim_x - 0.5 * geo["unloaded_radius"]
     edges = np.arange(geo["x0"], x_hi + cfg.spacing, cfg.spacing)
     if len(edges) < 2:
         return {"profile": {}, "mean_depth": math.nan}
+    nb = len(edges) - 1
     b = np.digitize(x[sel, 0], edges) - 1
-    ok = (b >= 0) & (b < len(edges) - 1)
-    zsel = x[sel, 2][ok]
-    bb = b[ok]
-    top = np.full(len(edges) - 1, np.nan)
-    np.fmax.at(top, bb, zsel)
+    ok = (b >= 0) & (b < nb)
+    zsel, bb = x[sel, 2][ok], b[ok]
+    moving = (speed[sel][ok] > RUT_REST_SPEED).astype(float)
+    top = np.full(nb, np.nan)
+    order = np.argsort(bb, kind="stable")
+    starts = np.searchsorted(bb[order], np.arange(nb + 1))
+    for k in range(nb):
+        zk = zsel[order[starts[k]:starts[k + 1]]]
+        if zk.size:
+            top[k] = np.percentile(zk, RUT_SURFACE_PERCENTILE)
+    count = np.bincount(bb, minlength=nb)
+    moving_fraction = np.where(count > 0, np.bincount(bb, moving, minlength=nb)
+                               / np.maximum(count, 1), np.nan)
     surface = top + 0.5 * dz
     depth = geo["z_top"] - surface
-    disp = np.full(len(edges) - 1, np.nan)
+    disp = np.full(nb, np.nan)
     if ref is not None:
-        x_ref = np.asarray(ref)[ids]
-        ux = (x[:, 0] - x_ref[:, 0])[sel][ok]
+        ux = (x[:, 0] - np.asarray(ref)[ids][:, 0])[sel][ok]
         near_top = zsel >= top[bb] - 0.5 * dz
-        s = np.bincount(bb[near_top], ux[near_top], minlength=len(edges) - 1)
-        n = np.bincount(bb[near_top], minlength=len(edges) - 1)
+        s = np.bincount(bb[near_top], ux[near_top], minlength=nb)
+        n = np.bincount(bb[near_top], minlength=nb)
         disp = np.where(n > 0, s / np.maximum(n, 1), np.nan)
     centres = 0.5 * (edges[:-1] + edges[1:])
-    # the part crossed in steady driving
     x_steady = cfg.speed * 0.5 * cfg.ramp_time
-    m = centres >= x_steady
-    mean_depth = float(np.nanmean(depth[m])) if m.any() else math.nan
+    m = (centres >= x_steady) & np.isfinite(depth)
     return {"profile": {"x": (centres, "m"), "surface_height": (surface, "m"),
-                        "rut_depth": (depth, "m"), "displacement_x": (disp, "m")},
-            "mean_depth": mean_depth, "steady_from_x": x_steady}
+                        "rut_depth": (depth, "m"), "displacement_x": (disp, "m"),
+                        "moving_fraction": (moving_fraction, "-")},
+            "mean_depth": float(np.mean(depth[m])) if m.any() else math.nan,
+            "moving_fraction_steady": float(np.mean(moving_fraction[m])) if m.any() else math.nan,
+            "steady_from_x": x_steady}
 
 
 def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> dict:
