@@ -18,6 +18,7 @@ import json
 import resource
 import time
 import warnings
+from dataclasses import replace
 
 
 def fe_thread_scaling(cfg, steps: int = 2000) -> dict:
@@ -54,7 +55,7 @@ def main() -> None:
 
     cfg = DriveConfig() if args.reduced else DriveConfig.paper()
     if args.steady is not None:
-        cfg = DriveConfig(**{**cfg.__dict__, "steady_time": args.steady})
+        cfg = replace(cfg, steady_time=args.steady)
     t0 = time.perf_counter()
     rolling_radius(cfg)
     setup = time.perf_counter() - t0

@@ -270,38 +270,47 @@ def cache_dir() -> Path:
 _MEMORY: dict = {}
 
 
+def _cached(key: str, suffix: str, compute, load, save):
+    """compute() once per key: kept in memory and in cache_dir()/key+suffix
+    (read with load(path), written with save(path, value); an unreadable or
+    unwritable file is ignored)."""
+    if key in _MEMORY:
+        return _MEMORY[key]
+    path = cache_dir() / f"{key}{suffix}"
+    if path.exists():
+        try:
+            _MEMORY[key] = load(path)
+            return _MEMORY[key]
+        except (OSError, ValueError):
+            pass
+    value = compute()
+    _MEMORY[key] = value
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save(path, value)
+    except OSError:
+        pass
+    return value
+
+
 def inflated_positions(cfg: DriveConfig, inflation_time: float = 0.02,
                        hold_time: float = 0.01) -> np.ndarray:
     """(N, 3) node positions (m) of the drive's tire inflated to cfg.pressure on
     a fixed rim under gravity (ramp ``inflation_time``, hold ``hold_time``,
     mass damping 250 1/s), cached in memory and in ``cache_dir()``."""
-    key = "inflated-" + _tire_key(cfg, inflation_time, hold_time)
-    if key in _MEMORY:
-        return _MEMORY[key]
-    path = cache_dir() / f"{key}.npy"
-    if path.exists():
-        try:
-            x = np.load(path)
-            _MEMORY[key] = x
-            return x
-        except (OSError, ValueError):
-            pass
-    tire = build_tire(cfg)
-    sim = Simulation(dim=3)
-    sim.add_tire(tire)
-    p = tire.core.params
-    p.mass_damping = SETTLE_MASS_DAMPING
-    tire.core.params = p
-    tire.inflate(cfg.pressure, ramp_time=inflation_time)
-    sim.advance(until=inflation_time + hold_time, record_every=1000)
-    x = np.array(tire.core.x)
-    _MEMORY[key] = x
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.save(path, x)
-    except OSError:
-        pass
-    return x
+    def compute():
+        tire = build_tire(cfg)
+        sim = Simulation(dim=3)
+        sim.add_tire(tire)
+        p = tire.core.params
+        p.mass_damping = SETTLE_MASS_DAMPING
+        tire.core.params = p
+        tire.inflate(cfg.pressure, ramp_time=inflation_time)
+        sim.advance(until=inflation_time + hold_time, record_every=1000)
+        return np.array(tire.core.x)
+
+    return _cached("inflated-" + _tire_key(cfg, inflation_time, hold_time), ".npy", compute,
+                   np.load, np.save)
 
 
 def _ready_tire(cfg: DriveConfig):
@@ -414,16 +423,15 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
     memory and in ``cache_dir()``.  Returns {"radius", "unloaded_radius",
     "loaded_radius" (axle height above the road), "omega", "wall_time"} (SI)."""
     key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time)
-    if key in _MEMORY:
-        return _MEMORY[key]
-    path = cache_dir() / f"{key}.json"
-    if path.exists():
-        try:
-            out = json.loads(path.read_text())
-            _MEMORY[key] = out
-            return out
-        except (OSError, ValueError):
-            pass
+    return _cached(key, ".json",
+                   lambda: _free_rolling(cfg, settle_time, ramp_time, roll_time),
+                   lambda path: json.loads(path.read_text()),
+                   lambda path, v: path.write_text(json.dumps(v)))
+
+
+def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
+                  roll_time: float) -> dict:
+    """The free-rolling run of ``rolling_radius`` (uncached)."""
     t_wall = _time.perf_counter()
     tire = _ready_tire(cfg)
     outer = tire.mesh.node_sets["outer"]
@@ -466,16 +474,9 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
         if t > settle_time + ramp_time + 0.4 * roll_time:
             omegas.append(float(tire.core.rigid_velocity[4]))
     omega = float(np.mean(omegas))
-    out = {"radius": cfg.speed / omega, "unloaded_radius": r_free,
-           "loaded_radius": float(tire.core.rigid_center[2]) - z_road, "omega": omega,
-           "wall_time": _time.perf_counter() - t_wall}
-    _MEMORY[key] = out
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(out))
-    except OSError:
-        pass
-    return out
+    return {"radius": cfg.speed / omega, "unloaded_radius": r_free,
+            "loaded_radius": float(tire.core.rigid_center[2]) - z_road, "omega": omega,
+            "wall_time": _time.perf_counter() - t_wall}
 
 
 # ------------------------------------------------------------ the result
@@ -711,11 +712,9 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
             s = _smooth((t - t_ramp0) / cfg.ramp_time) if t >= t_ramp0 else 0.0
             free = cfg.slip is None and t >= t_steady0
             rim.set(cfg.speed * s, None if free else omega_full * s, 1.0)
-        i_st = (contacts["snow_tire"].core.elapsed, np.array(contacts["snow_tire"].core.impulse))
-        i_tp = (contacts["tire_pavement"].core.elapsed,
-                np.array(contacts["tire_pavement"].core.impulse))
+        before = integrals()
         sim.advance(until=min(t + CONTROL_INTERVAL, t_end), record_every=10**9)
-        fz_now = _fz_since(contacts, i_st, i_tp)
+        fz_now = _tire_contact_force(before, integrals())[0][2]
         if sim.time >= next_out - 1e-12 or sim.time >= t_end - 1e-12:
             t0w = _time.perf_counter()
             cur = integrals()
@@ -755,17 +754,6 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     return res
 
 
-def _fz_since(contacts, i_st, i_tp) -> float:
-    """Mean vertical contact force on the tire (N) since the impulses i_st, i_tp."""
-    st, tp = contacts["snow_tire"].core, contacts["tire_pavement"].core
-    f = 0.0
-    if st.elapsed > i_st[0]:
-        f += (st.impulse[2] - i_st[1][2]) / (st.elapsed - i_st[0])
-    if tp.elapsed > i_tp[0]:
-        f -= (tp.impulse[2] - i_tp[1][2]) / (tp.elapsed - i_tp[0])
-    return f
-
-
 def _mean(prev, cur, name):
     dt = cur[name][0] - prev[name][0]
     if dt <= 0:
@@ -773,14 +761,21 @@ def _mean(prev, cur, name):
     return (cur[name][1] - prev[name][1]) / dt, (cur[name][2] - prev[name][2]) / dt
 
 
-def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
-    c = tire.core
+def _tire_contact_force(prev, cur):
+    """Interval means between two ``integrals()`` snapshots: (force of all
+    contacts on the tire (3,) N, snow-tire force (3,) N, tire-pavement force
+    of the tire on the pavement (3,) N, snow-tire area m^2, tire-pavement area m^2)."""
     f_st, a_st = _mean(prev, cur, "snow_tire")          # snow on the tire
     f_tp, a_tp = _mean(prev, cur, "tire_pavement")      # tire on the pavement
+    return f_st - f_tp, f_st, f_tp, a_st, a_tp
+
+
+def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
+    c = tire.core
+    f_on, f_st, f_tp, a_st, a_tp = _tire_contact_force(prev, cur)
     dtr = cur["rim_t"] - prev["rim_t"]
     react = (cur["rim_react"] - prev["rim_react"]) / dtr if dtr > 0 else np.zeros(6)
-    net = f_st[0] - f_tp[0]
-    fz = f_st[2] - f_tp[2]
+    net, fz = f_on[0], f_on[2]
     torque = react[4]
     gross = torque / radius
     e_t = tire.body.energies()
