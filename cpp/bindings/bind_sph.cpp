@@ -1,6 +1,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
 
 #include "common.hpp"
 #include "snowtire/sph/constitutive.hpp"
@@ -67,11 +68,46 @@ void bind_sph(py::module_& m) {
       .def_property_readonly("bulk_modulus", &ConstitutiveModel::bulk_modulus)
       .def_property_readonly("shear_modulus", &ConstitutiveModel::shear_modulus)
       .def("yield_function",
-           [](const ConstitutiveModel& mdl, darr s) {
+           [](const ConstitutiveModel& mdl, darr s, py::object internal, double density,
+              double temperature, double strain_rate) {
              auto v = to_vec<double>(s, 6, "sigma");
-             return mdl.yield_function(v.data(), nullptr);
+             std::vector<double> q;
+             if (!internal.is_none()) {
+               q = to_vec<double>(internal.cast<darr>(),
+                                  static_cast<std::size_t>(mdl.n_internal()), "internal");
+             } else if (mdl.n_internal() > 0) {
+               q.assign(mdl.n_internal(), 0.0);
+               mdl.init_internal(q.data());
+             }
+             UpdateContext ctx;
+             ctx.density = density;
+             ctx.temperature = temperature;
+             ctx.strain_rate = strain_rate;
+             return mdl.yield_function(v.data(), q.empty() ? nullptr : q.data(), ctx);
            },
-           py::arg("sigma"), "Yield function (Pa) at a Voigt stress (Pa, tension positive).");
+           py::arg("sigma"), py::arg("internal") = py::none(), py::arg("density") = 0.0,
+           py::arg("temperature") = std::numeric_limits<double>::quiet_NaN(),
+           py::arg("strain_rate") = -1.0,
+           "Yield function (Pa, <= 0 admissible) at a Voigt stress (Pa, tension positive), "
+           "internal variables (n_internal values; None: their initial values), density "
+           "(kg/m^3), temperature (deg C; NaN: the reference) and equivalent strain rate "
+           "(1/s; < 0: the reference).")
+      .def("wave_modulus",
+           [](const ConstitutiveModel& mdl, py::object internal, double density,
+              double temperature) {
+             std::vector<double> q;
+             if (!internal.is_none())
+               q = to_vec<double>(internal.cast<darr>(),
+                                  static_cast<std::size_t>(mdl.n_internal()), "internal");
+             UpdateContext ctx;
+             ctx.density = density;
+             ctx.temperature = temperature;
+             return mdl.wave_modulus(q.empty() ? nullptr : q.data(), ctx);
+           },
+           py::arg("internal") = py::none(), py::arg("density") = 0.0,
+           py::arg("temperature") = std::numeric_limits<double>::quiet_NaN(),
+           "P-wave modulus K + 4G/3 (Pa) at a state: the sound speed is sqrt(M / density).")
+      .def_property_readonly("state_dependent_moduli", &ConstitutiveModel::state_dependent_moduli);
   py::class_<LinearElastic, ConstitutiveModel, std::shared_ptr<LinearElastic>>(m, "LinearElastic")
       .def(py::init<double, double>(), py::arg("youngs_modulus"), py::arg("poisson_ratio"));
   py::class_<DruckerPrager, LinearElastic, std::shared_ptr<DruckerPrager>>(m, "DruckerPrager")
@@ -82,6 +118,49 @@ void bind_sph(py::module_& m) {
       .def_property_readonly("alpha", &DruckerPrager::alpha)
       .def_property_readonly("k", &DruckerPrager::k)
       .def_property_readonly("alpha_psi", &DruckerPrager::alpha_psi);
+
+  py::class_<SnowMechanisms>(m, "SnowMechanisms")
+      .def(py::init<>())
+      .def_readwrite("cap_max_compaction", &SnowMechanisms::cap_max_compaction)
+      .def_readwrite("cap_pressure", &SnowMechanisms::cap_pressure)
+      .def_readwrite("rate_coefficient", &SnowMechanisms::rate_coefficient)
+      .def_readwrite("rate_reference", &SnowMechanisms::rate_reference)
+      .def_readwrite("peak_friction_increase", &SnowMechanisms::peak_friction_increase)
+      .def_readwrite("peak_plastic_strain", &SnowMechanisms::peak_plastic_strain)
+      .def_readwrite("peak_cohesion_increase", &SnowMechanisms::peak_cohesion_increase)
+      .def_readwrite("softening_plastic_strain", &SnowMechanisms::softening_plastic_strain)
+      .def_readwrite("envelope_curvature", &SnowMechanisms::envelope_curvature)
+      .def_readwrite("envelope_reference_pressure", &SnowMechanisms::envelope_reference_pressure)
+      .def_readwrite("modulus_density_exponent", &SnowMechanisms::modulus_density_exponent)
+      .def_readwrite("density_reference", &SnowMechanisms::density_reference)
+      .def_readwrite("modulus_temperature_coefficient",
+                     &SnowMechanisms::modulus_temperature_coefficient)
+      .def_readwrite("strength_temperature_coefficient",
+                     &SnowMechanisms::strength_temperature_coefficient)
+      .def_readwrite("temperature_reference", &SnowMechanisms::temperature_reference);
+  py::class_<SnowModel, ConstitutiveModel, std::shared_ptr<SnowModel>>(m, "SnowModel")
+      .def(py::init<double, double, double, double, double, ConeMatching, const SnowMechanisms&>(),
+           py::arg("youngs_modulus"), py::arg("poisson_ratio"), py::arg("friction_angle"),
+           py::arg("cohesion"), py::arg("dilatancy_angle"), py::arg("matching"),
+           py::arg("mechanisms"),
+           "Drucker-Prager snow plus mechanism terms (SnowMechanisms; angles in radians, "
+           "pressures and moduli in Pa).  Internal variables: kappa (equivalent deviatoric "
+           "plastic strain), e_c (plastic compaction on the cap).")
+      .def("strength",
+           [](const SnowModel& mdl, double p, double kappa, double density, double temperature,
+              double strain_rate) {
+             UpdateContext ctx;
+             ctx.density = density;
+             ctx.temperature = temperature;
+             ctx.strain_rate = strain_rate;
+             return mdl.strength(p, kappa, ctx);
+           },
+           py::arg("pressure"), py::arg("kappa") = 0.0, py::arg("density") = 0.0,
+           py::arg("temperature") = std::numeric_limits<double>::quiet_NaN(),
+           py::arg("strain_rate") = -1.0,
+           "sqrt(J2) at yield (Pa) at mean pressure p (Pa, compression positive).")
+      .def("cap_pressure", &SnowModel::cap_pressure, py::arg("e_c"),
+           "Cap pressure (Pa) after plastic compaction e_c (inf: no cap).");
 
   py::class_<SPHParams>(m, "SPHParams")
       .def(py::init<>())

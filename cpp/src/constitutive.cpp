@@ -58,7 +58,8 @@ DruckerPrager::DruckerPrager(double E, double nu, double phi, double c, double p
   drucker_prager_constants(psi, 0.0, m, alpha_psi_, kpsi);
 }
 
-double DruckerPrager::yield_function(const double sig[6], const double*) const {
+double DruckerPrager::yield_function(const double sig[6], const double*,
+                                     const UpdateContext&) const {
   double s[6];
   const double mean = deviator(sig, s);
   return std::sqrt(j2_of_deviator(s)) + alpha_ * 3.0 * mean - k_;

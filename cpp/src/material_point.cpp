@@ -38,7 +38,8 @@ struct Trial {
 
 PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6], const double* q0,
                     int n, const double* dL, const int* mode, const double* target,
-                    double density, double dt, int max_iterations, double tolerance) {
+                    double density, double dt, int max_iterations, double tolerance,
+                    double strain_rate, double temperature) {
   if (n < 0) throw std::invalid_argument("number of increments must be >= 0");
   if (max_iterations < 1) throw std::invalid_argument("max_iterations must be >= 1");
   if (!(tolerance > 0.0)) throw std::invalid_argument("tolerance must be > 0");
@@ -62,10 +63,14 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
   std::copy(sig, sig + 6, r.stress.begin());
   std::copy(q.begin(), q.begin() + nq, r.internal.begin());
 
-  const double K = model.bulk_modulus(), G = model.shear_modulus();
-  const double stiff = std::max(K + 4.0 * G / 3.0, 2.0 * G);
+  double K = model.bulk_modulus(), G = model.shear_modulus();
   double de_prev[6] = {0, 0, 0, 0, 0, 0};
-  sph::UpdateContext ctx{dt, density};
+  sph::UpdateContext ctx;
+  ctx.dt = dt;
+  ctx.density = density;
+  ctx.strain_rate = strain_rate;
+  ctx.temperature = temperature;
+  double volume_strain = 0.0;   // tr(strain) at the start of the increment
   // work space: the current iterate, candidates, and a finite-difference probe
   Trial cur, cand[2], probe, gold[3];
   for (Trial* t : {&cur, &cand[0], &cand[1], &probe, &gold[0], &gold[1], &gold[2]})
@@ -74,6 +79,9 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
   for (int k = 0; k < n; ++k) {
     const double* L = dL + 9 * k;
     const double* tgt = target + 6 * k;
+    if (density > 0.0) ctx.density = density * std::exp(-volume_strain);
+    model.elastic_moduli(nq > 0 ? q.data() : nullptr, ctx, K, G);
+    const double stiff = std::max(K + 4.0 * G / 3.0, 2.0 * G);
     sym_part(L, cur.de);
     int U[6], nu = 0;
     for (int c = 0; c < 6; ++c)
@@ -89,6 +97,8 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
       std::copy(sig_rot, sig_rot + 6, t.sig);
       std::copy(q.begin(), q.end(), t.q.begin());
       t.ep = ep;
+      if (density > 0.0)
+        ctx.density = density * std::exp(-(volume_strain + t.de[0] + t.de[1] + t.de[2]));
       t.plastic = model.update(t.sig, t.de, nq > 0 ? t.q.data() : nullptr, t.ep, ctx);
       t.r.resize(nu);
       t.rmax = 0.0;
@@ -279,6 +289,7 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
     ep = cur.ep;
     std::copy(cur.de, cur.de + 6, de_prev);
     for (int c = 0; c < 6; ++c) r.strain[6 * (k + 1) + c] = r.strain[6 * k + c] + cur.de[c];
+    volume_strain += cur.de[0] + cur.de[1] + cur.de[2];
     std::copy(sig, sig + 6, r.stress.begin() + 6 * (k + 1));
     r.eps_p[k + 1] = ep;
     if (nq > 0) std::copy(q.begin(), q.begin() + nq, r.internal.begin() + nq * (k + 1));

@@ -16,10 +16,20 @@ is a p-q slope, not phi.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 from . import _core
-from ._validate import InputError, choice, in_open_interval, integer, non_negative, positive
+from ._validate import (
+    InputError,
+    boolean,
+    choice,
+    in_open_interval,
+    in_range,
+    integer,
+    non_negative,
+    positive,
+)
+from .mechanisms import Mechanisms
 
 _CONES = {
     "compression": _core.ConeMatching.compression,
@@ -82,6 +92,11 @@ class SnowMaterial(_IsotropicElastic):
         dilatancy_angle: psi (degrees), 0 <= psi <= phi (0: no plastic volume change).
         cone: Mohr-Coulomb matching of the cone, or None for the default of the
             dimension ("compression" in 3D, "plane_strain" in 2D).
+        mechanisms: switched-on terms of the extended snow model,
+            {name: {parameter: value}} (snowtire.mechanisms.CATALOGUE: names,
+            units, ranges); empty: the Drucker-Prager baseline.
+        temperature: snow temperature (deg C) the temperature term reads; None:
+            its reference (no effect).
     """
 
     density: float = 350.0
@@ -91,6 +106,8 @@ class SnowMaterial(_IsotropicElastic):
     cohesion: float = 1.5e3
     dilatancy_angle: float = 0.0
     cone: str | None = None
+    mechanisms: Mechanisms = field(default_factory=Mechanisms)
+    temperature: float | None = None
 
     def __post_init__(self):
         # the checks return floats: a string such as '5e6' is refused, never stored
@@ -109,6 +126,15 @@ class SnowMaterial(_IsotropicElastic):
         if self.cone is not None:
             cone = str(self.cone) if isinstance(self.cone, str) else self.cone  # np.str_
             _set(self, "cone", choice("cone", cone, list(_CONES)))
+        _set(self, "mechanisms", Mechanisms(self.mechanisms))
+        if self.temperature is not None:
+            _set(self, "temperature", in_range("temperature", self.temperature, -90.0, 0.0,
+                                               "deg C"))
+        il = self.mechanisms.get("interlocking")
+        if il and self.friction_angle + il["peak_friction_increase_deg"] >= 90.0:
+            raise InputError(f"friction_angle ({self.friction_angle} deg) + interlocking "
+                             f"peak_friction_increase_deg ({il['peak_friction_increase_deg']}) "
+                             "must stay below 90 deg")
         self._check_moduli()
         if not math.radians(self.friction_angle) > 0.0:          # a subnormal angle
             raise InputError(f"friction_angle must lie in (0.0, 90.0) (deg), got "
@@ -131,16 +157,41 @@ class SnowMaterial(_IsotropicElastic):
         return _core.drucker_prager_constants(
             math.radians(self.friction_angle), self.cohesion, _CONES[self.cone_for(dim)])
 
-    def model(self, dim: int = 3) -> _core.ConstitutiveModel:
-        """The C++ constitutive model (shared by SPH and the material-point driver)."""
+    @property
+    def extended(self) -> bool:
+        """True when any mechanism is switched on."""
+        return len(self.mechanisms) > 0
+
+    def model(self, dim: int = 3, extended: bool | None = None) -> _core.ConstitutiveModel:
+        """The C++ constitutive model (shared by SPH and the material-point driver).
+
+        ``extended`` None: ``_core.SnowModel`` when a mechanism is on, else the
+        baseline ``_core.DruckerPrager``; True: always SnowModel (with every term
+        off it performs the baseline's arithmetic); False: DruckerPrager (refused
+        when a mechanism is on)."""
+        if extended is not None:
+            extended = boolean("extended", extended)
+        if extended is None:
+            extended = self.extended
+        if not extended and self.extended:
+            raise InputError(f"model(extended=False): this material has mechanisms "
+                             f"{list(self.mechanisms)} switched on")
+        if extended:
+            return _core.SnowModel(
+                self.youngs_modulus, self.poisson_ratio, math.radians(self.friction_angle),
+                self.cohesion, math.radians(self.dilatancy_angle), _CONES[self.cone_for(dim)],
+                self.mechanisms.core())
         return _core.DruckerPrager(
             self.youngs_modulus, self.poisson_ratio, math.radians(self.friction_angle),
             self.cohesion, math.radians(self.dilatancy_angle), _CONES[self.cone_for(dim)])
 
     def to_dict(self) -> dict:
-        return {"type": "SnowMaterial", **asdict(self),
+        d = asdict(self)
+        d["mechanisms"] = self.mechanisms.to_dict()
+        return {"type": "SnowMaterial", **d,
                 "units": {"density": "kg/m^3", "youngs_modulus": "Pa", "friction_angle": "deg",
-                          "cohesion": "Pa", "dilatancy_angle": "deg"}}
+                          "cohesion": "Pa", "dilatancy_angle": "deg", "temperature": "deg C",
+                          "mechanisms": "see snowtire.mechanisms.CATALOGUE"}}
 
 
 @dataclass(frozen=True)

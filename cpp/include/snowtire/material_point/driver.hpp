@@ -18,8 +18,12 @@
 // Convergence: max |sigma_c - target_c| <= tolerance * max(1 Pa, |sigma_start|,
 // |targets|, |elastic stress of the prescribed strains|).  The spin skew(dL)
 // co-rotates the stress (Jaumann), as in the SPH step.  Strain increments are
-// logarithmic (rate of deformation times dt).
+// logarithmic (rate of deformation times dt).  The context of every update
+// carries the density rho0 exp(-tr(strain)) (rho0 = density; 0: none), the
+// lab's nominal strain rate and temperature; the elastic guess uses the moduli
+// the model reports at the start of each increment.
 #pragma once
+#include <limits>
 #include <vector>
 
 #include "snowtire/sph/constitutive.hpp"
@@ -39,6 +43,8 @@ struct PathResult {
 PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
                     const double* q0, int n, const double* dL, const int* mode,
                     const double* target, double density, double dt_per_increment,
-                    int max_iterations = 50, double tolerance = 1e-10);
+                    int max_iterations = 50, double tolerance = 1e-10,
+                    double strain_rate = -1.0,
+                    double temperature = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace snowtire::material_point
