@@ -236,6 +236,17 @@ def drive(args) -> dict:
     return r.summary()
 
 
+def diagnose_command(folder, out, max_increment=2.5e-4):
+    """``snowtire diagnose FOLDER --out OUT``: print the verdict and the mechanism
+    table; write OUT/diagnosis.json and OUT/report.md."""
+    from .calibration.diagnosis import DiagnosisConfig, diagnose, write_diagnosis
+    d = diagnose(folder, DiagnosisConfig(max_increment=max_increment))
+    paths = write_diagnosis(d, out)
+    print(d.summary())
+    print(f"written: {paths['json']}, {paths['report']}")
+    return d
+
+
 def _drive_parser(sub):
     from .drive import DriveConfig
     d = DriveConfig()
@@ -321,7 +332,17 @@ def _parser() -> _Parser:
                    help="plate speed (m/s)")
     r.add_argument("--road", default="plate", choices=["plate", "surface"],
                    help="rigid plane, or rigid pavement in node-to-surface contact")
-    p.commands = {"demo": d, "rig": r, "drive": _drive_parser(sub)}
+    g = sub.add_parser(
+        "diagnose", help="model-discrepancy diagnosis of measured lab data",
+        description="Calibrate the baseline snow on a measured-data folder (experiments.csv + "
+                    "observations.csv, docs/measured_data.md), test every catalogued mechanism "
+                    "for the residual's signature, fit the best, measure the held-out gain, "
+                    "and write OUT/diagnosis.json and OUT/report.md.")
+    g.add_argument("folder", type=Path, help="measured-data folder")
+    g.add_argument("--out", type=Path, default=Path("diagnosis"), help="output folder")
+    g.add_argument("--max-increment", type=_positive("--max-increment"), default=2.5e-4,
+                   help="longest strain step of a lab path (-; default 2.5e-4)")
+    p.commands = {"demo": d, "rig": r, "drive": _drive_parser(sub), "diagnose": g}
     return p
 
 
@@ -342,6 +363,10 @@ def parse_args(argv):
     out = getattr(args, "out", None)
     if out is not None and out.exists() and not out.is_dir():
         raise _OptionError(p.commands[args.cmd], f"--out {str(out)!r} is a file, not a folder")
+    if args.cmd == "diagnose" and not args.folder.is_dir():
+        raise _OptionError(p.commands["diagnose"],
+                           f"folder {str(args.folder)!r} is not a folder (it must hold "
+                           "experiments.csv and observations.csv)")
     if args.cmd == "drive":
         try:
             _check_drive(args)
@@ -381,6 +406,8 @@ def main(argv=None) -> int:
     try:
         if cmd == "drive":
             drive(args)
+        elif cmd == "diagnose":
+            diagnose_command(args.folder, args.out, args.max_increment)
         elif cmd == "rig":
             rig(args.out, args.resolution, args.pressure, args.deflection, args.speed, args.road)
         else:

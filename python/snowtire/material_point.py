@@ -8,6 +8,8 @@ engineering (dL/L0, dV/V0).  Axis 2 (z) is the specimen axis.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,7 +182,8 @@ def _density(material) -> float:
 
 
 def run_path(material, dL, mode, target, *, sigma0=None, density: float | None = None,
-             dt: float = 1.0) -> PathResult:
+             dt: float = 1.0, strain_rate: float | None = None,
+             temperature: float | None = None) -> PathResult:
     """General mixed stress/strain control.
 
     Args:
@@ -197,6 +200,10 @@ def run_path(material, dL, mode, target, *, sigma0=None, density: float | None =
         density: kg/m^3 (>= 0) passed to density-dependent models; default the
             material's density (0 for a bare ConstitutiveModel).
         dt: time per increment (s, > 0), for rate-dependent models.
+        strain_rate: the lab's nominal equivalent strain rate (1/s, > 0) that
+            rate terms read; None: unknown (their reference rate).
+        temperature: deg C that temperature terms read; None: the material's
+            ``temperature`` if it has one, else unknown (their reference).
 
     Raises InputError for a bad input (naming the field and the value), and
     RuntimeError where the driver does not converge (a stress target the
@@ -214,7 +221,13 @@ def run_path(material, dL, mode, target, *, sigma0=None, density: float | None =
                                                          unit="Pa")
     rho = _density(material) if density is None else non_negative("density", density, "kg/m^3")
     dt = positive("dt", dt, "s")
-    out = _core.run_material_point(model, s0, dL, mode, target, rho, dt)
+    rate = -1.0 if strain_rate is None else positive("strain_rate", strain_rate, "1/s")
+    if temperature is None:
+        temperature = getattr(material, "temperature", None)
+    temp = math.nan if temperature is None else in_range("temperature", temperature, -90.0,
+                                                          0.0, "deg C")
+    out = _core.run_material_point(model, s0, dL, mode, target, rho, dt, strain_rate=rate,
+                                   temperature=temp)
     return PathResult(out["stress"], out["strain"], out["eps_p"], out["iterations"],
                       out["plastic"], out["internal"])
 

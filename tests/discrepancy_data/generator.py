@@ -649,7 +649,9 @@ def _cell(v) -> str:
 def generate(seed: int, mechanism: str | None = None, effect: float | None = None, *,
              shifted: bool = False, noise: bool = True, replicates: bool = True,
              test_types=TEST_TYPES, max_increment: float = D.MAX_INCREMENT,
-             n_points: int = D.CURVE_POINTS, report_sigma: bool = True) -> Dataset:
+             n_points: int = D.CURVE_POINTS, report_sigma: bool = True,
+             baseline: dict | None = None, levels: dict | None = None,
+             y_names: tuple | None = None) -> Dataset:
     """One dataset: the baseline drawn near NOMINAL (SHIFTED_RANGES if ``shifted``),
     a full factorial per test type with jittered levels, replicates, batches,
     the hidden mechanism (effect default: its first design value) and noise.
@@ -661,14 +663,25 @@ def generate(seed: int, mechanism: str | None = None, effect: float | None = Non
     y_sigma (``report_sigma``) is the per-point part of the noise only, from the
     observed y (a lab's stated precision); the per-curve offset is not in it, so
     a likelihood with y_sigma alone overstates the information (measured on a
-    null dataset: chi2_reduced 3.9 of the baseline calibration)."""
+    null dataset: chi2_reduced 3.9 of the baseline calibration).
+
+    ``baseline``: the baseline parameters to use instead of the seed's draw (the
+    draw still happens, so the design and noise streams are unchanged): a fresh
+    test set of the same truth is ``generate(new_seed, mech, effect,
+    baseline=old.truth['baseline'])``.  ``levels``: {covariate: tuple of levels}
+    replacing design.LEVELS entries (no jitter on them), e.g. a single
+    confining pressure.  ``y_names``: keep only these y names (e.g. no
+    volumetric strain)."""
     if mechanism is not None and effect is None:
         effect = D.MECHANISMS[mechanism]["effects"][0]
     mech = Mechanism(mechanism, float(effect or 0.0))
     rng_design, rng_noise = (np.random.default_rng(s)
                              for s in np.random.SeedSequence(int(seed)).spawn(2))
     base = _draw_baseline(rng_design, D.SHIFTED_RANGES if shifted else D.BASELINE_RANGES)
-    levels = _draw_levels(rng_design)
+    if baseline is not None:
+        base = Baseline(**baseline)
+    drawn = _draw_levels(rng_design)
+    levels = {**drawn, **{k: tuple(float(x) for x in v) for k, v in (levels or {}).items()}}
     height = float(rng_design.uniform(*D.SPECIMEN_HEIGHT_M))
 
     # conditions: full factorial, replicates
@@ -726,6 +739,8 @@ def generate(seed: int, mechanism: str | None = None, effect: float | None = Non
         xn, yns = CURVES[tt]
         x = xs[tt] * (height if tt == "direct_shear" else 1.0)
         for yn in yns:
+            if y_names is not None and yn not in y_names:
+                continue
             y = clean[eid][yn]
             lv = levels_noise[f"{tt}/{yn}"]
             zp = rng_noise.standard_normal(y.size)
