@@ -220,3 +220,9 @@ def cases(ci: bool = True) -> list:
             chosen = (effects[j % len(effects)],) if ci else effects
             out.extend((name, e, seed) for e in chosen)
     return out
+
+#: the CI configuration of the diagnosis ensemble: lab paths stepped at this
+#: strain increment in BOTH the generator and the diagnosis (the same
+#: discretisation on both sides keeps the comparison fair; the package default
+#: MAX_INCREMENT above is 4x finer and 4x slower)
+CI_MAX_INCREMENT = 1.0e-3

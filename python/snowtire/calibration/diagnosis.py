@@ -148,18 +148,28 @@ class _Model:
     theta: dict
     effects: dict                      # {mechanism: {effect parameter: value}}
     references: dict                   # {mechanism: {reference parameter: value}}
+    shapes: dict = field(default_factory=dict)   # {mechanism: {shape parameter: value}}
+    free_shapes: tuple = ()            # mechanisms whose shapes are fitted
 
-    def names(self):
-        out = list(PARAMETERS)
+    def _extra(self):
+        """(mechanism, parameter spec, kind) of every fitted non-baseline coordinate."""
+        out = []
         for m, ps in self.effects.items():
-            out += [(m, p) for p in ps]
+            spec = CATALOGUE[m]
+            out += [(m, spec.parameter(p), "effect") for p in ps]
+            if m in self.free_shapes:
+                out += [(m, p, "shape") for p in spec.shapes]
         return out
 
     def u(self):
         out = [_to_u(n, self.theta[n], self.theta) for n in PARAMETERS]
-        for m, ps in self.effects.items():
-            for p, v in ps.items():
-                out.append(v / CATALOGUE[m].parameter(p).bounds[1])
+        for m, p, kind in self._extra():
+            if kind == "effect":
+                out.append(self.effects[m][p.name] / p.bounds[1])
+            else:
+                v = self.shapes.get(m, {}).get(p.name, p.default)
+                lo, hi = p.bounds
+                out.append(math.log(v / lo) / math.log(hi / lo))
         return np.array(out)
 
     def with_u(self, u):
@@ -168,25 +178,28 @@ class _Model:
             if n != "dilatancy_angle":
                 theta[n] = _from_u(n, float(u[i]))
         theta["dilatancy_angle"] = _from_u("dilatancy_angle", float(u[4]), theta)
-        eff, i = {}, len(PARAMETERS)
-        for m, ps in self.effects.items():
-            eff[m] = {}
-            for p in ps:
-                eff[m][p] = float(u[i]) * CATALOGUE[m].parameter(p).bounds[1]
-                i += 1
-        return _Model(theta, eff, self.references)
+        eff = {m: dict(ps) for m, ps in self.effects.items()}
+        shp = {m: dict(ps) for m, ps in self.shapes.items()}
+        for i, (m, p, kind) in enumerate(self._extra(), start=len(PARAMETERS)):
+            if kind == "effect":
+                eff[m][p.name] = float(u[i]) * p.bounds[1]
+            else:
+                lo, hi = p.bounds
+                shp.setdefault(m, {})[p.name] = lo * math.exp(float(u[i]) * math.log(hi / lo))
+        return _Model(theta, eff, self.references, shp, self.free_shapes)
 
     def material(self, density=350.0) -> SnowMaterial:
         mech = {}
         for m, ps in self.effects.items():
             if any(v != 0.0 for v in ps.values()):
-                mech[m] = {**ps, **self.references.get(m, {})}
+                mech[m] = {**ps, **self.shapes.get(m, {}), **self.references.get(m, {})}
         return SnowMaterial(density=density, mechanisms=mech, **self.theta)
 
     def to_dict(self):
         return {"parameters": {n: float(self.theta[n]) for n in PARAMETERS},
                 "units": dict(UNITS),
                 "mechanisms": {m: {**{p: float(v) for p, v in ps.items()},
+                                   **{p: float(v) for p, v in self.shapes.get(m, {}).items()},
                                    **{p: float(v) for p, v in self.references.get(m, {}).items()}}
                                for m, ps in self.effects.items()}}
 
@@ -263,12 +276,30 @@ class _Problem:
             h = T.FINGERPRINT_STEP
             eff = {**model.effects, mech: {q.name: (h * q.bounds[1] if q.name == p.name else 0.0)
                                             for q in spec.effects}}
-            eta = self.predict(_Model(model.theta, eff, model.references))
+            eta = self.predict(_Model(model.theta, eff, model.references, model.shapes))
             if eta is None:
                 cols.append(np.zeros(self.ev.n))
                 continue
             cols.append(self.white(eta - eta0) / h)
         return np.array(cols).T
+
+    def shape_directions(self, model: _Model, eta0, mech: str, S) -> np.ndarray:
+        """Whitened d(fingerprint)/d(ln shape) (N, n_shapes) x the effect step: the
+        directions a free shape parameter adds to the mechanism's tangent space."""
+        spec = CATALOGUE[mech]
+        cols = []
+        h = T.FINGERPRINT_STEP
+        e0 = spec.effects[0]
+        for p in spec.shapes:
+            v = p.default * math.exp(0.5)
+            eff = {**model.effects, mech: {q.name: (h * q.bounds[1] if q.name == e0.name else 0.0)
+                                            for q in spec.effects}}
+            shp = {**model.shapes, mech: {p.name: v}}
+            eta = self.predict(_Model(model.theta, eff, model.references, shp))
+            if eta is None:
+                continue
+            cols.append((self.white(eta - eta0) / h - S[:, 0]) / 0.5)
+        return np.array(cols).T if cols else np.zeros((self.ev.n, 0))
 
 
 def _initial_guess(data, eids) -> dict:
@@ -701,7 +732,9 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             beta = np.clip(beta * T.FINGERPRINT_STEP / T.FINGERPRINT_STEP, 0.0, 1.0)
             eff = {**current.effects,
                    m: {p.name: float(b) * p.bounds[1] for p, b in zip(spec.effects, beta)}}
-            st = _Model(current.theta, eff, current.references)
+            st = _Model(current.theta, eff, current.references,
+                        {**current.shapes, m: {p.name: p.default for p in spec.shapes}},
+                        current.free_shapes + ((m,) if spec.shapes else ()))
             mx, e_x, J_x, ux = prob.fit(st)
             err_x = _heldout(e_x, J_x, prob.exp_of_point, n_exp, folds)
             g, se = _gain(err_cur, err_x)
@@ -709,9 +742,12 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             dof = N - J_x.shape[1]
             s2 = max(1.0, float(e_x @ e_x) / dof)
             cov = s2 * np.linalg.pinv(J_x.T @ J_x)
-            k0 = J_x.shape[1] - len(spec.effects)
-            eff_u = ux[k0:]
-            eff_se = np.sqrt(np.maximum(np.diag(cov)[k0:], 0.0))
+            k0 = J_x.shape[1] - len(spec.effects) - len(spec.shapes)
+            eff_u = ux[k0:k0 + len(spec.effects)]
+            eff_se = np.sqrt(np.maximum(np.diag(cov)[k0:k0 + len(spec.effects)], 0.0))
+            # likelihood-ratio evidence of the effect (robust where the baseline
+            # parameters are degenerate, e.g. phi and c at one confinement)
+            lr = max(0.0, float(e_cur @ e_cur - e_x @ e_x)) / disp
             # extrapolation fold along the mechanism's covariate
             cov_name = spec.covariate
             vals = np.array([_covariate(data.experiments[e], cov_name) for e in eids])
@@ -725,7 +761,7 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
                     ex = _heldout(e_x, J_x, prob.exp_of_point, n_exp, fold)
                     gx, sex = _gain(eb, ex)
             fitted[m] = {"model": mx, "e": e_x, "J": J_x, "err": err_x, "gain": g, "gain_se": se,
-                         "effect_u": eff_u, "effect_se_u": eff_se,
+                         "effect_u": eff_u, "effect_se_u": eff_se, "lr_sigmas": math.sqrt(lr),
                          "extrapolation_gain": gx, "extrapolation_gain_se": sex}
             return fitted[m]
 
@@ -735,10 +771,9 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             if not (np.isfinite(f["gain"]) and f["gain"] > cfg.gain_sigmas * f["gain_se"]):
                 reasons.append(f"held-out gain {f['gain']:.3g} not above {cfg.gain_sigmas} SE "
                                f"({f['gain_se']:.2g})")
-            big = f["effect_u"] > cfg.effect_sigmas * f["effect_se_u"]
-            if not np.any(big):
-                reasons.append("fitted effect within "
-                               f"{cfg.effect_sigmas} SE of zero")
+            if not f["lr_sigmas"] > cfg.effect_sigmas:
+                reasons.append(f"effect not away from zero (likelihood ratio "
+                               f"{f['lr_sigmas']:.2f} sigma <= {cfg.effect_sigmas})")
             if np.any(f["effect_u"] >= 1.0 - 1e-6):
                 reasons.append("effect at the top of its physical range "
                                f"({[p.bounds[1] for p in spec.effects]})")
@@ -753,7 +788,8 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
         # ambiguity: a second significant candidate with a nearly parallel fingerprint
         if rnd == 0 and len(cands) > 1:
             other_m = cands[1]
-            cos = abs(float(stats_r[best]["dir"] @ stats_r[other_m]["dir"]))
+            cos = _subspace_cosine(prob, current, eta0, Q, stats_r, best, other_m)
+            table[best]["ambiguity_cosine"] = table[other_m]["ambiguity_cosine"] = cos
             if cos > cfg.ambiguity_cosine:
                 fo = fit_candidate(other_m)
                 ro = acceptable(other_m, fo)
@@ -785,7 +821,12 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
         r = table[m]["rounds"][-1] if table[m]["rounds"] else {}
         table[m].update({k: r.get(k, float("nan")) for k in
                          ("statistic", "p_value", "q_value", "identifiability")})
-        table[m].setdefault("verdict", "not significant" if r else "not screened")
+        if "verdict" not in table[m]:
+            sig_rounds = [x["round"] for x in table[m]["rounds"] if x["q_value"] <= cfg.fdr]
+            table[m]["verdict"] = (
+                "not screened" if not r else "not significant" if not sig_rounds else
+                f"significant in round(s) {sig_rounds}, not fitted: a stronger mechanism was "
+                "tried first" + (" and explained it" if accepted else ""))
         table[m]["covariate"] = CATALOGUE[m].covariate
 
     chi2_f = float(e_cur @ e_cur)
@@ -825,9 +866,26 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
                      gof, noise.to_dict(), detectable, info, curves, cov, resid)
 
 
+def _subspace_cosine(prob, model, eta0, Q, stats_r, a, b):
+    """Largest canonical cosine between the orthogonalised tangent spaces of two
+    mechanisms: each spanned by its effect fingerprint and, for a mechanism with
+    shape parameters (free in its fit), the shape directions."""
+    bases = []
+    for m in (a, b):
+        S = stats_r[m]["S"]
+        D = prob.shape_directions(model, eta0, m, S)
+        M = np.column_stack([S, D]) if D.size else S
+        M = M - Q @ (Q.T @ M)
+        bases.append(_project(M))
+    if bases[0].shape[1] == 0 or bases[1].shape[1] == 0:
+        return 0.0
+    return float(np.linalg.svd(bases[0].T @ bases[1], compute_uv=False).max())
+
+
 def _record_fit(entry, f, m):
     spec = CATALOGUE[m]
-    entry.update({"gain": f["gain"], "gain_se": f["gain_se"],
+    entry.update({"gain": f["gain"], "gain_se": f["gain_se"], "lr_sigmas": f["lr_sigmas"],
+                  "shapes": dict(f["model"].shapes.get(m, {})),
                   "extrapolation_gain": f["extrapolation_gain"],
                   "extrapolation_gain_se": f["extrapolation_gain_se"],
                   "effect": {p.name: float(u * p.bounds[1])
@@ -909,7 +967,7 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
         exps[vid + "/curves"] = {"volumetric_strain": Curve(c0.x_name, c0.x, "volumetric_strain",
                                                             np.full(c0.x.size, 1e-3), None)}
         cands["volumetric strain measured in the triaxial tests"] = [vid]
-    best = None
+    best, tried = None, []
     rel = np.median([v["relative_point"] for v in noise.types.values()]) or 0.02
     for desc, ids in cands.items():
         ev = LabEvaluator(data, ids, prob.cfg.max_increment, threads=1, experiments=exps)
@@ -945,10 +1003,14 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
         St = Saug - Q @ (Q.T @ Saug)
         na, nb = np.linalg.norm(St, axis=0)
         cos = abs(float(St[:, 0] @ St[:, 1] / (na * nb))) if na > 0 and nb > 0 else 1.0
+        tried.append({"description": desc, "cosine": cos})
         if best is None or cos < best["cosine"]:
             best = {"description": desc, "cosine": cos}
-    return best or {"description": "triaxial tests at several confining pressures",
+    best = best or {"description": "triaxial tests at several confining pressures",
                     "cosine": None}
+    best["candidates"] = tried
+    best["cosine_now"] = None
+    return best
 
 
 def _project_full(prob, model):
