@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "common.hpp"
 #include "snowtire/sph/constitutive.hpp"
@@ -162,6 +163,72 @@ void bind_sph(py::module_& m) {
       .def("cap_pressure", &SnowModel::cap_pressure, py::arg("e_c"),
            "Cap pressure (Pa) after plastic compaction e_c (inf: no cap).");
 
+  // Batched helpers for the Python start checks (sph.py): one call over (n, 6)
+  // stresses instead of n Python round trips (beds of ~1e5 particles).
+  m.def("initial_internal",
+        [](const ConstitutiveModel& mdl, darr sigma) {
+          const py::ssize_t n = sigma.ndim() == 2 ? sigma.shape(0) : 0;
+          if (sigma.ndim() != 2 || sigma.shape(1) != 6)
+            throw std::invalid_argument("sigma: expected shape (n, 6) (Voigt, Pa)");
+          const int nq = mdl.n_internal();
+          py::array_t<double> out({n, static_cast<py::ssize_t>(std::max(nq, 0))});
+          double* o = out.mutable_data();
+          const double* s = sigma.data();
+          for (py::ssize_t i = 0; i < n; ++i)
+            initial_internal_variables(mdl, s + 6 * i, o + static_cast<py::ssize_t>(nq) * i);
+          return out;
+        },
+        py::arg("model"), py::arg("sigma"),
+        "Internal variables (n, n_internal) an SPH particle of this model starts with at "
+        "each initial Voigt stress (n, 6) (Pa, tension positive): the model's initial "
+        "values, with a SnowModel's cap compaction e_c = lambda p0 / (p0 + p_y) so that "
+        "the initial mean pressure p0 (Pa) lies on the compaction cap.");
+  m.def("yield_function_batch",
+        [](const ConstitutiveModel& mdl, darr sigma, py::object internal, py::object density,
+           double temperature, double strain_rate) {
+          if (sigma.ndim() != 2 || sigma.shape(1) != 6)
+            throw std::invalid_argument("sigma: expected shape (n, 6) (Voigt, Pa)");
+          const py::ssize_t n = sigma.shape(0);
+          const int nq = mdl.n_internal();
+          std::vector<double> q0(static_cast<std::size_t>(std::max(nq, 0)), 0.0);
+          if (nq > 0) mdl.init_internal(q0.data());
+          darr qa;
+          const bool has_q = !internal.is_none();
+          if (has_q) {
+            qa = internal.cast<darr>();
+            if (qa.ndim() != 2 || qa.shape(0) != n || qa.shape(1) != nq)
+              throw std::invalid_argument("internal: expected shape (" + std::to_string(n) +
+                                          ", " + std::to_string(nq) + ") or None");
+          }
+          darr rho = density.cast<darr>();
+          if (!(rho.ndim() == 0 || rho.size() == 1 || (rho.ndim() == 1 && rho.shape(0) == n)))
+            throw std::invalid_argument("density: expected a number or shape (" +
+                                        std::to_string(n) + ",) (kg/m^3)");
+          const bool rho_each = rho.ndim() == 1 && rho.shape(0) == n && n != 1;
+          py::array_t<double> out(n);
+          double* o = out.mutable_data();
+          const double* s = sigma.data();
+          UpdateContext ctx;
+          ctx.temperature = temperature;
+          ctx.strain_rate = strain_rate;
+          for (py::ssize_t i = 0; i < n; ++i) {
+            ctx.density = rho.data()[rho_each ? i : 0];
+            const double* q = nq <= 0 ? nullptr
+                              : has_q ? qa.data() + static_cast<py::ssize_t>(nq) * i
+                                   : q0.data();
+            o[i] = mdl.yield_function(s + 6 * i, q, ctx);
+          }
+          return out;
+        },
+        py::arg("model"), py::arg("sigma"), py::arg("internal") = py::none(),
+        py::arg("density") = 0.0,
+        py::arg("temperature") = std::numeric_limits<double>::quiet_NaN(),
+        py::arg("strain_rate") = -1.0,
+        "The model's yield function (Pa, <= 0 admissible) at each Voigt stress (n, 6) (Pa, "
+        "tension positive), with internal variables (n, n_internal) (None: the initial "
+        "values), density (kg/m^3; a number or (n,)), temperature (deg C; NaN: the "
+        "reference) and equivalent strain rate (1/s; < 0: the reference).");
+
   py::class_<SPHParams>(m, "SPHParams")
       .def(py::init<>())
       .def_readwrite("dim", &SPHParams::dim)
@@ -194,7 +261,8 @@ void bind_sph(py::module_& m) {
   py::class_<SPHBody, solver::Body, std::shared_ptr<SPHBody>>(m, "SPHBody")
       .def(py::init([](darr x, darr v, darr mass, darr rho, darr h, py::array_t<int32_t> material,
                        py::array_t<int8_t> motion, darr sigma, int n_internal,
-                       std::vector<std::shared_ptr<ConstitutiveModel>> models, SPHParams prm) {
+                       std::vector<std::shared_ptr<ConstitutiveModel>> models, SPHParams prm,
+                       std::optional<std::vector<double>> temperature) {
              const std::size_t n = static_cast<std::size_t>(mass.size());
              ParticleStore s(n, n_internal);
              s.x = to_vec<double>(x, 3 * n, "x");
@@ -207,11 +275,15 @@ void bind_sph(py::module_& m) {
              s.motion = to_vec<int8_t>(motion, n, "motion");
              s.sigma = to_vec<double>(sigma, 6 * n, "sigma");
              std::vector<ModelPtr> ms(models.begin(), models.end());
-             return std::make_shared<SPHBody>(std::move(s), std::move(ms), prm);
+             return std::make_shared<SPHBody>(std::move(s), std::move(ms), prm,
+                                              temperature.value_or(std::vector<double>{}));
            }),
            py::arg("x"), py::arg("v"), py::arg("mass"), py::arg("rho"), py::arg("h"),
            py::arg("material"), py::arg("motion"), py::arg("sigma"), py::arg("n_internal"),
-           py::arg("models"), py::arg("params"))
+           py::arg("models"), py::arg("params"), py::arg("material_temperature") = py::none(),
+           "material_temperature: one temperature (deg C; NaN: unknown, the models' "
+           "reference) per model, handed to it in the update context; None: all unknown.  "
+           "Internal variables start at initial_internal(model, sigma).")
       .def_property_readonly("n", [](SPHBody& b) { return b.particles().n; })
       .def_property_readonly("n_internal", [](SPHBody& b) { return b.particles().n_internal; })
 #define SNOWTIRE_VIEW(NAME, COLS)                                                      \
@@ -234,6 +306,23 @@ void bind_sph(py::module_& m) {
                     "Gravity (m/s^2), settable between steps.")
       .def_property("velocity_damping", [](SPHBody& b) { return b.params().velocity_damping; },
                     &SPHBody::set_velocity_damping, "Mass-proportional damping (1/s).")
+      .def("material_temperature", &SPHBody::material_temperature, py::arg("material"),
+           "Temperature (deg C; NaN: unknown) of material k's particles.")
+      .def("set_material_temperature", &SPHBody::set_material_temperature, py::arg("material"),
+           py::arg("celsius"), "Set material k's temperature (deg C; NaN: unknown) between steps.")
+      .def_property_readonly("state_dependent_moduli", &SPHBody::state_dependent_moduli,
+                             "True when a material's moduli vary with the state (per-particle "
+                             "sound speed).")
+      .def("wave_modulus",
+           [](const SPHBody& b) {
+             const std::size_t n = b.particles().n;
+             py::array_t<double> out(static_cast<py::ssize_t>(n));
+             double* o = out.mutable_data();
+             for (std::size_t i = 0; i < n; ++i) o[i] = b.wave_modulus(i);
+             return out;
+           },
+           "P-wave modulus K + 4G/3 (Pa) of each particle at its present state: its sound "
+           "speed is sqrt(M / rho), as the stable step and the viscosity use it.")
       .def_property_readonly("timers", [](SPHBody& b) { return b.timers(); })
       .def("reset_timers", [](SPHBody& b) { b.timers() = SPHTimers{}; })
       .def_property_readonly("n_pairs", [](SPHBody& b) { return b.pairs().n_pairs(); },

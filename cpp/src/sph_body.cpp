@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -50,15 +51,57 @@ inline void mirror_apply(const double* Q, const double* b, const double* x, doub
   for (int a = 0; a < 3; ++a)
     y[a] = Q[3 * a] * x[0] + Q[3 * a + 1] * x[1] + Q[3 * a + 2] * x[2] + (b ? b[a] : 0.0);
 }
+// Equivalent (von Mises) strain rate sqrt(2/3 D':D') (1/s) of a rate of
+// deformation D (Voigt, tensor shear components: D[XY] = D_xy), the measure
+// UpdateContext::strain_rate carries (the material-point driver's nominal rate
+// is the same measure of its imposed D).
+inline double equivalent_strain_rate(const double D[6]) {
+  const double m = (D[XX] + D[YY] + D[ZZ]) * (1.0 / 3.0);
+  const double a = D[XX] - m, b = D[YY] - m, c = D[ZZ] - m;
+  const double dd = a * a + b * b + c * c + 2.0 * (D[XY] * D[XY] + D[YZ] * D[YZ] + D[ZX] * D[ZX]);
+  return std::sqrt(2.0 / 3.0 * dd);
+}
 // below this many particles the loops run on one thread (OpenMP overhead
 // exceeds the work, and idle spinning threads hurt when cores are shared)
 constexpr std::size_t kParallelMin = 4096;
 }  // namespace
 
-SPHBody::SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams params)
+void initial_internal_variables(const ConstitutiveModel& model, const double sigma[6],
+                                double* q) {
+  if (model.n_internal() <= 0) return;
+  model.init_internal(q);
+  const auto* snow = dynamic_cast<const SnowModel*>(&model);
+  if (!snow) return;
+  const SnowMechanisms& mech = snow->mechanisms();
+  const double lam = mech.cap_max_compaction, py = mech.cap_pressure;
+  const double p0 = -(sigma[XX] + sigma[YY] + sigma[ZZ]) / 3.0;
+  if (!(lam > 0.0) || !(p0 > 0.0) || !std::isfinite(p0)) return;
+  double ec = lam * p0 / (p0 + py);   // p_c(ec) = p0: on the cap (theory: e_c = p_c^-1(p0))
+  // Round-off of lam - ec may leave p_c(ec) a hair below p0 (p0 >> p_y): step
+  // ec up by ulps until the start is on or inside the cap, so the first
+  // update sees no violation (it never moves ec by more than a few ulps).
+  for (int k = 0; k < 64 && snow->cap_pressure(ec) < p0 && ec < lam; ++k)
+    ec = std::nextafter(ec, lam);
+  q[1] = ec;
+}
+
+SPHBody::SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams params,
+                 std::vector<double> material_temperature)
     : p_(std::move(store)), models_(std::move(models)), prm_(params),
-      kernel_(params.kernel, params.dim) {
+      kernel_(params.kernel, params.dim), temperature_(std::move(material_temperature)) {
   if (models_.empty()) throw std::invalid_argument("SPH body needs at least one material model");
+  for (const auto& mdl : models_)
+    if (!mdl) throw std::invalid_argument("SPH body: a material model is null");
+  if (temperature_.empty())
+    temperature_.assign(models_.size(), std::numeric_limits<double>::quiet_NaN());
+  if (temperature_.size() != models_.size())
+    throw std::invalid_argument("SPH body: material_temperature needs one value (deg C) per "
+                                "material model: got " + std::to_string(temperature_.size()) +
+                                " for " + std::to_string(models_.size()) + " models");
+  for (double t : temperature_)
+    if (std::isinf(t))
+      throw std::invalid_argument("SPH body: a material temperature is infinite (deg C; NaN "
+                                  "means unknown)");
   for (std::size_t i = 0; i < p_.n; ++i) {
     if (p_.material[i] < 0 || p_.material[i] >= static_cast<int32_t>(models_.size()))
       throw std::invalid_argument("particle material id out of range");
@@ -75,24 +118,61 @@ SPHBody::SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams pa
   Gmat_.resize(models_.size());
   inv_2G_.resize(models_.size());
   inv_3K_.resize(models_.size());
+  varying_.assign(models_.size(), 0);
   for (std::size_t m = 0; m < models_.size(); ++m) {
     Kmat_[m] = models_[m]->bulk_modulus();
     Gmat_[m] = models_[m]->shear_modulus();
     inv_2G_[m] = 0.5 / Gmat_[m];
     inv_3K_[m] = 1.0 / (3.0 * Kmat_[m]);
+    varying_[m] = models_[m]->state_dependent_moduli() ? 1 : 0;
+    any_varying_ = any_varying_ || varying_[m];
   }
   double w, dw;
   kernel_shape(prm_.kernel, prm_.as_q_spacing, w, dw);
   w_spacing_ = w;
-  // initialise internal variables
+  // initialise internal variables at each particle's initial stress (on the
+  // compaction cap where a model has one: initial_internal_variables)
   for (std::size_t i = 0; i < p_.n; ++i) {
     const auto& mdl = models_[p_.material[i]];
     if (mdl->n_internal() > p_.n_internal)
       throw std::invalid_argument("particle store has too few internal variables for " + mdl->name());
-    if (mdl->n_internal() > 0) mdl->init_internal(&p_.internal[i * p_.n_internal]);
+    if (mdl->n_internal() > 0)
+      initial_internal_variables(*mdl, &p_.sigma[6 * i], &p_.internal[i * p_.n_internal]);
   }
   sound_.resize(p_.n);
   s_over_rho2_.resize(6 * p_.n);
+}
+
+double SPHBody::material_temperature(int m) const {
+  if (m < 0 || m >= static_cast<int>(temperature_.size()))
+    throw std::out_of_range("no material " + std::to_string(m));
+  return temperature_[m];
+}
+
+void SPHBody::set_material_temperature(int m, double celsius) {
+  if (m < 0 || m >= static_cast<int>(temperature_.size()))
+    throw std::out_of_range("no material " + std::to_string(m));
+  if (std::isinf(celsius))
+    throw std::invalid_argument("material temperature must be finite (deg C) or NaN (unknown)");
+  temperature_[m] = celsius;
+}
+
+UpdateContext SPHBody::context(std::size_t i, double dt) const {
+  UpdateContext ctx;
+  ctx.dt = dt;
+  ctx.density = p_.rho[i];
+  ctx.temperature = temperature_[p_.material[i]];
+  double D[6];
+  sym_part(&p_.L[9 * i], D);
+  ctx.strain_rate = equivalent_strain_rate(D);
+  return ctx;
+}
+
+double SPHBody::wave_modulus(std::size_t i) const {
+  const int m = p_.material[i];
+  if (!varying_[m]) return Kmat_[m] + 4.0 / 3.0 * Gmat_[m];
+  const int nint = p_.n_internal;
+  return models_[m]->wave_modulus(nint > 0 ? &p_.internal[i * nint] : nullptr, context(i, 0.0));
 }
 
 int SPHBody::threads() const {
@@ -122,7 +202,20 @@ void SPHBody::check_finite(double t) const {
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(p_.n); ++i) rho_min = std::min(rho_min, p_.rho[i]);
   double cmax = 0.0;
   for (std::size_t m = 0; m < Kmat_.size(); ++m)
-    cmax = std::max(cmax, std::sqrt((Kmat_[m] + 4.0 / 3.0 * Gmat_[m]) / std::max(rho_min, 1e-30)));
+    if (!varying_[m])
+      cmax = std::max(cmax, std::sqrt((Kmat_[m] + 4.0 / 3.0 * Gmat_[m]) / std::max(rho_min, 1e-30)));
+  if (any_varying_) {
+    // state-dependent moduli: the largest wave speed any particle has now (its
+    // own modulus at its own density; a non-finite state is caught below)
+    double cv = 0.0;
+#pragma omp parallel for reduction(max : cv) if (p_.n >= kParallelMin)
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(p_.n); ++i) {
+      if (!varying_[p_.material[i]]) continue;
+      const double c = std::sqrt(wave_modulus(i) / std::max(p_.rho[i], 1e-30));
+      if (c > cv) cv = c;
+    }
+    cmax = std::max(cmax, cv);
+  }
   const double vlim2 = std::pow(10.0 * cmax, 2);
   long long bad = -1;
 #pragma omp parallel for reduction(max : bad) if (p_.n >= kParallelMin)
@@ -149,7 +242,9 @@ double SPHBody::stable_dt() const {
 #pragma omp parallel for reduction(min : dtmin) if (p_.n >= kParallelMin)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(p_.n); ++i) {
     const int m = p_.material[i];
-    const double c = std::sqrt((Kmat_[m] + 4.0 / 3.0 * Gmat_[m]) / p_.rho[i]);
+    // the particle's own sound speed where its model's moduli vary with the state
+    const double M = varying_[m] ? wave_modulus(i) : Kmat_[m] + 4.0 / 3.0 * Gmat_[m];
+    const double c = std::sqrt(M / p_.rho[i]);
     const double* v = &p_.v[3 * i];
     const double vm = std::sqrt(v[0] * v[0] + v[1] * v[1] + (dim == 3 ? v[2] * v[2] : 0.0));
     const double dt = p_.h[i] / (c + vm);
@@ -586,7 +681,8 @@ void SPHBody::constitutive_update(double dt) {
   //     no work) and V = 2 m / (rho_old + rho_new): trapezoidal, second order;
   //   plastic dissipation  V sigma_new : de_p,  de_p = d - C^-1 (sigma_new - sigma_rot)
   //     = C^-1 (sigma_trial - sigma_new), C the model's isotropic elastic
-  //     moduli (K, G).  Zero on elastic steps (not evaluated), and >= 0 for the
+  //     moduli (K, G) (at the particle's state where they vary: the moduli
+  //     of its elastic predictor).  Zero on elastic steps (not evaluated), and >= 0 for the
   //     Drucker-Prager return: sigma_new : de_p = dl (sqrt(J2) + alpha_psi I1)
   //     on the cone, >= 0 for alpha_psi <= alpha, c >= 0; p_apex tr(de_p) >= 0
   //     at the apex.  Round-off-sized negatives are clipped to 0.
@@ -606,18 +702,32 @@ void SPHBody::constitutive_update(double dt) {
     const double sr[6] = {s[0], s[1], s[2], s[3], s[4], s[5]};
     double d[6];
     sym_part(L, d);
-    for (double& c : d) c *= dt;
-    UpdateContext ctx{dt, p_.rho[i]};
+    // the model's context: the step, the new density, the material's
+    // temperature and the equivalent strain rate of this D (before the scaling)
+    UpdateContext ctx;
+    ctx.dt = dt;
+    ctx.density = p_.rho[i];
     const int mt = p_.material[i];
+    ctx.temperature = temperature_[mt];
+    ctx.strain_rate = equivalent_strain_rate(d);
+    for (double& c : d) c *= dt;
     const auto& mdl = models_[mt];
-    const bool plastic =
-        mdl->update(s, d, nint > 0 ? &p_.internal[i * nint] : nullptr, p_.eps_p[i], ctx);
+    double* q = nint > 0 ? &p_.internal[i * nint] : nullptr;
+    double iG2 = inv_2G_[mt], i3K = inv_3K_[mt];
+    if (varying_[mt]) {
+      // C^-1 of the energy terms: the moduli the update uses (at the state
+      // before it changes q: the elastic predictor's)
+      double K, G;
+      mdl->elastic_moduli(q, ctx, K, G);
+      iG2 = 0.5 / G;
+      i3K = 1.0 / (3.0 * K);
+    }
+    const bool plastic = mdl->update(s, d, q, p_.eps_p[i], ctx);
     const double vol = 2.0 * p_.mass[i] / (rho_old + p_.rho[i]);
     double sd = 0.0;   // (sigma_rot + sigma_new) : d  (tensor shear: counted twice)
     for (int c = 0; c < 3; ++c) sd += (sr[c] + s[c]) * d[c] + 2.0 * (sr[c + 3] + s[c + 3]) * d[c + 3];
     wint += 0.5 * vol * sd;
     if (plastic) {
-      const double iG2 = inv_2G_[mt], i3K = inv_3K_[mt];
       const double ds[6] = {s[0] - sr[0], s[1] - sr[1], s[2] - sr[2],
                             s[3] - sr[3], s[4] - sr[4], s[5] - sr[5]};
       // C^-1 ds = dev(ds) / (2G) + tr(ds) / (9K) I
@@ -688,7 +798,9 @@ void SPHBody::force_pass() {
       for (int c = 0; c < 6; ++c) s_over_rho2_[6 * i + c] = sg[c] * ir2;
     }
     const int mt = p_.material[i];
-    sound_[i] = std::sqrt((Kmat_[mt] + 4.0 / 3.0 * Gmat_[mt]) / r);
+    // artificial viscosity: the particle's own sound speed where the moduli vary
+    const double M = varying_[mt] ? wave_modulus(i) : Kmat_[mt] + 4.0 / 3.0 * Gmat_[mt];
+    sound_[i] = std::sqrt(M / r);
     if (art) {
       const double* s = &p_.sigma[6 * i];
       Eigen::Matrix3d S;

@@ -196,12 +196,14 @@ class Simulation:
         self._check_sph_step(bed.settings.cfl)
         arrays = bed.assemble()
         self.materials = arrays["materials"]
-        models = [m.model(self.dim) for m in self.materials]
+        models = bed._models(self.materials)        # SnowBed.extended picks the model
         params = bed.settings.to_params(self.dim, self.gravity)
         n_int = max([m.n_internal for m in models] + [0])
+        # each material's temperature (deg C, NaN: unknown) reaches its model's context
         core = _core.SPHBody(arrays["x"], arrays["v"], arrays["mass"], arrays["rho"],
                              arrays["h"], arrays["material"], arrays["motion"], arrays["sigma"],
-                             n_int, models, params)
+                             n_int, models, params,
+                             material_temperature=[float(t) for t in arrays["temperature"]])
         self.bed, self.body = bed, core
         self.snow = SnowView(core, arrays["part"])
         self.min_spacing = min(p.spacing for p in bed.parts)

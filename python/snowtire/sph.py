@@ -61,63 +61,134 @@ def _in_half_open(name: str, value, lo: float, hi: float) -> float:
     return v
 
 
-def _yield_function(alpha: float, k: float, stress: np.ndarray) -> np.ndarray:
-    """Drucker-Prager f = sqrt(J2) + alpha I1 - k (Pa) of (N, 6) Voigt stresses
-    (xx, yy, zz, xy, yz, zx; tension positive); f <= 0 inside the cone."""
-    i1 = stress[:, :3].sum(axis=1)
-    dev = stress[:, :3] - (i1 / 3.0)[:, None]
-    j2 = 0.5 * np.einsum("ij,ij->i", dev, dev) + np.einsum("ij,ij->i", stress[:, 3:],
-                                                          stress[:, 3:])
-    return np.sqrt(j2) + alpha * i1 - k
+def _temperature(material) -> float:
+    """The temperature (deg C) a material's model reads: SnowMaterial.temperature,
+    NaN (unknown: the model's reference) when None or for other materials."""
+    t = getattr(material, "temperature", None)
+    return math.nan if t is None else float(t)
+
+
+def _yield_function(model, stress: np.ndarray, internal: np.ndarray | None = None,
+                    density=0.0, temperature: float = math.nan) -> np.ndarray:
+    """The model's own yield function f (Pa; <= 0 admissible) of (N, 6) Voigt
+    stresses (xx, yy, zz, xy, yz, zx; Pa, tension positive), with internal
+    variables (N, n_internal) (None: the model's initial values), density
+    (kg/m^3, a number or (N,)) and temperature (deg C; NaN: the reference).
+    Drucker-Prager: sqrt(J2) + alpha I1 - k; a SnowModel adds its mechanism
+    terms (curved envelope, compaction cap, ...).  One C++ call for all rows."""
+    stress = np.ascontiguousarray(stress, dtype=float).reshape(-1, 6)
+    return _core.yield_function_batch(model, stress, internal, np.asarray(density, float),
+                                      float(temperature))
+
+
+def _start_internal(model, stress: np.ndarray) -> np.ndarray:
+    """Internal variables (N, n_internal) the SPH body starts a particle of
+    ``model`` with at its initial stress (N, 6) (Pa): the model's initial values,
+    a SnowModel's cap compaction on the cap at the initial pressure
+    (_core.initial_internal; see SnowBed.add_block)."""
+    return _core.initial_internal(model, np.ascontiguousarray(stress, dtype=float).reshape(-1, 6))
+
+
+def _strength_scale(model, density: float, temperature: float) -> float:
+    """The cone's strength sqrt(J2) at zero pressure (Pa): Drucker-Prager's k, a
+    SnowModel's strength(0) in the state (temperature, density; reference rate).
+    The scale of the round-off tolerance of f (not -f(0): a compaction cap puts
+    f(0) = 0 on the cap)."""
+    if hasattr(model, "strength"):
+        return float(model.strength(0.0, 0.0, density, temperature))
+    return float(getattr(model, "k", 0.0))
 
 
 def _outside(f: np.ndarray, stress: np.ndarray, k: float) -> np.ndarray:
-    """Which f lie outside the cone beyond round-off."""
+    """Which f lie outside the yield surface beyond round-off (k: _strength_scale, Pa)."""
     return f > 1e-9 * (np.abs(stress[:, :3].sum(axis=1)) + k + 1.0)
 
 
-def _check_geostatic_in_cone(material, dim: int, k0: float, k0_default: bool, depth: float,
-                             deepest: np.ndarray) -> None:
-    """Raise InputError if a geostatic start lies outside the material's yield cone.
+def _surface_name(model, material) -> str:
+    """How a message names the model's yield surface."""
+    if hasattr(model, "alpha"):
+        return "Drucker-Prager cone"
+    mech = list(getattr(material, "mechanisms", ()))
+    cap = "; e_c on the compaction cap at the initial pressure" if "densification" in mech else ""
+    return (f"yield surface of the snow model (the Drucker-Prager cone with the mechanisms "
+            f"{mech}{cap})")
 
-    The stress is linear in depth, so the Drucker-Prager function
-    f = sqrt(J2) + alpha I1 - k is too: checking the deepest particle suffices.
-    A start outside the cone would be return-mapped in the first step, a silent
-    jump away from equilibrium."""
+
+def _check_geostatic_in_cone(material, model, dim: int, k0: float, k0_default: bool,
+                             depth: float, deepest: np.ndarray) -> None:
+    """Raise InputError if a geostatic start lies outside the material's yield surface.
+
+    Asks the model that the body will run (``model``): its yield function at the
+    stress and the internal variables the body starts with (a SnowModel's cap
+    compaction on the cap, _start_internal), at the material's density and
+    temperature.  The stress is linear in depth, so the Drucker-Prager function
+    f = sqrt(J2) + alpha I1 - k is too; a SnowModel's strength is concave in the
+    pressure (curved envelope) and its cap term is 0 at the start, so f is convex
+    in depth with f(0) <= 0: in both, checking the deepest particle suffices.  A
+    start outside would be return-mapped in the first step, a silent jump away from
+    equilibrium."""
     if not isinstance(material, SnowMaterial) or depth <= 0.0:
         return
-    alpha, k = material.drucker_prager(dim)
+    rho, temp = material.density, _temperature(material)
     row = np.asarray(deepest, float).reshape(1, 6)
-    f = float(_yield_function(alpha, k, row)[0])
-    if not _outside(np.array([f]), row, k)[0]:
+
+    def f_at(frac: float) -> float:                 # f at frac x depth
+        r = row * frac
+        return float(_yield_function(model, r, _start_internal(model, r), rho, temp)[0])
+
+    def outside(frac: float) -> bool:
+        return bool(_outside(np.array([f_at(frac)]), row * frac, k)[0])
+
+    k = _strength_scale(model, rho, temp)
+    f = f_at(1.0)
+    if not outside(1.0):
         return
-    onset = depth * k / (f + k)                   # f(d) = (f + k) d / depth - k
+    # onset depth: where f leaves the surface along the depth (bisection; for
+    # Drucker-Prager's linear f(d) = (f + k) d / depth - k it is depth k / (f + k)
+    # to within the round-off tolerance); no strength at zero pressure (k = 0):
+    # outside at every depth
+    onset = 0.0
+    if k > 0.0:
+        lo, hi = 0.0, 1.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if outside(mid) else (mid, hi)
+        onset = depth * 0.5 * (lo + hi)
     where = f"below a depth of {onset:.3g} m" if onset > 0.0 else "at every depth"
     jaky = 1.0 - math.sin(math.radians(material.friction_angle))
     raise InputError(
         f"geostatic initial stress with k0 = {k0:.4g}"
         f"{' (the elastic default nu/(1 - nu))' if k0_default else ''} lies outside the "
-        f"Drucker-Prager cone {where} (f = {f:.4g} Pa at {depth:.3g} m); pass k0 inside "
-        f"the cone, e.g. Jaky's at-rest value 1 - sin(phi) = {jaky:.4f}")
+        f"{_surface_name(model, material)} {where} (f = {f:.4g} Pa at {depth:.3g} m); pass "
+        f"k0 inside the cone, e.g. Jaky's at-rest value 1 - sin(phi) = {jaky:.4f}")
 
 
-def _check_stress_in_cone(material, dim: int, stress: np.ndarray, name: str = "stress") -> None:
-    """Raise InputError if any initial stress lies outside the material's
-    Drucker-Prager yield surface (it would be return-mapped in the first step:
-    a silent jump of the initial state).  Vectorised: one pass over (N, 6)."""
+def _check_stress_in_cone(material, model, dim: int, stress: np.ndarray,
+                          name: str = "stress") -> None:
+    """Raise InputError if any initial stress lies outside the yield surface of
+    the material's model (it would be return-mapped in the first step: a silent
+    jump of the initial state).  The model is asked (one batched C++ call over
+    (N, 6)), at the internal variables the body starts with, the material's
+    density and temperature."""
     if not isinstance(material, SnowMaterial) or stress.size == 0 or not np.any(stress):
         return
-    alpha, k = material.drucker_prager(dim)
-    f = _yield_function(alpha, k, stress)
+    rho, temp = material.density, _temperature(material)
+    f = _yield_function(model, stress, _start_internal(model, stress), rho, temp)
+    k = _strength_scale(model, rho, temp)
     bad = _outside(f, stress, k)
     if bad.any():
         i = int(np.argmax(np.where(bad, f, -np.inf)))
         row = tuple(float(v) for v in stress[i])
+        if hasattr(model, "alpha"):
+            surface = (f"the Drucker-Prager yield surface f = sqrt(J2) + alpha I1 - k <= 0 of "
+                       f"the material (alpha = {model.alpha:.4g}, k = {model.k:.4g} Pa, cone "
+                       f"{material.cone_for(dim)!r})")
+        else:
+            surface = (f"the {_surface_name(model, material)}, f <= 0 (cone "
+                       f"{material.cone_for(dim)!r}, strength at zero pressure {k:.4g} Pa)")
         raise InputError(
             f"{name} of particle {i} = {row} Pa (Voigt xx, yy, zz, xy, yz, zx; tension "
-            f"positive) lies outside the Drucker-Prager yield surface f = sqrt(J2) + alpha I1 "
-            f"- k <= 0 of the material (alpha = {alpha:.4g}, k = {k:.4g} Pa, cone "
-            f"{material.cone_for(dim)!r}): f = {float(f[i]):.4g} Pa "
+            f"positive) lies outside {surface}: f = {float(f[i]):.4g} Pa "
             f"({int(bad.sum())} of {len(f)} particle(s) outside); give a stress inside the "
             "cone (compression is negative)")
 
@@ -456,11 +527,20 @@ class SnowBed:
     Attributes:
         dim: 3, or 2 for plane strain (x horizontal, y vertical, z ignored).
         settings: numerical settings (SPHSettings).
+        extended: the constitutive model of the SnowMaterials (SnowMaterial.model):
+            None: each material's default (``_core.SnowModel`` when a mechanism is
+            on, else the Drucker-Prager baseline); True: SnowModel for every
+            SnowMaterial (with every term off it runs the baseline's arithmetic, to
+            round-off); False: the baseline (refused for a material with a
+            mechanism on).
+    The temperature each material's model reads is SnowMaterial.temperature (deg C;
+    None: the model's reference).
     """
 
     dim: int = 3
     settings: SPHSettings = field(default_factory=SPHSettings)
     parts: list = field(default_factory=list)
+    extended: bool | None = None
 
     def __post_init__(self):
         self.dim = _dimension(self.dim)
@@ -468,6 +548,19 @@ class SnowBed:
         instance("parts", self.parts, list)
         for i, p in enumerate(self.parts):
             instance(f"parts[{i}]", p, _Part, "part made by add_block or add_points")
+        if self.extended is not None:
+            self.extended = boolean("extended", self.extended)
+
+    def _model(self, material):
+        """The C++ constitutive model the SPH body runs for ``material`` (one of the
+        bed's SnowMaterial / ElasticMaterial; see ``extended``)."""
+        if isinstance(material, SnowMaterial) and self.extended is not None:
+            return material.model(self.dim, extended=self.extended)
+        return material.model(self.dim)
+
+    def _models(self, materials) -> list:
+        """The models of ``materials`` (assemble()["materials"]), in that order."""
+        return [self._model(m) for m in materials]
 
     @property
     def vertical_axis(self) -> int:
@@ -491,7 +584,12 @@ class SnowBed:
             kinematic: particles keep their velocity (clamps, moving rigs).
             geostatic_gravity: if given (m/s^2, > 0), start from the geostatic state
                 sigma_v = -rho g depth below the box top (upper[vertical]), lateral
-                k0 sigma_v.
+                k0 sigma_v.  A SnowModel with the densification cap then starts each
+                particle on its cap (normally consolidated): the plastic compaction
+                e_c = lambda p0 / (p0 + p_y) at the initial mean pressure p0 (Pa),
+                the inverse of p_c = p_y e_c / (lambda - e_c), so the first step does
+                not compact the loaded snow at once (the SPH body does this for any
+                initial stress; _core.initial_internal).
             k0: lateral ratio (>= 0) of the geostatic start; default nu / (1 - nu)
                 (elastic, VALIDATION A7).  Only with geostatic_gravity.
         Raises:
@@ -543,7 +641,7 @@ class SnowBed:
             for d in range(3):
                 stress[:, d] = kk * sv
             stress[:, ax] = sv
-            _check_geostatic_in_cone(material, self.dim, kk, k0_default,
+            _check_geostatic_in_cone(material, self._model(material), self.dim, kk, k0_default,
                                      float(np.max(top - pts[:, ax])), stress[np.argmin(sv)])
         if all(s == steps[0] for s in steps):        # cubic (bitwise as before if = spacing)
             nominal, volume = steps[0], steps[0] ** self.dim
@@ -587,7 +685,9 @@ class SnowBed:
             velocity: (3,) or (N, 3) initial velocity (m/s).
             stress: (N, 6) or (6,) initial Voigt stress (Pa, tension positive; xx, yy,
                 zz, xy, yz, zx), default zero.  For a SnowMaterial every row must lie
-                inside the Drucker-Prager yield surface (f <= 0).
+                inside the yield surface of its model (f <= 0: the Drucker-Prager cone,
+                with a SnowModel's mechanism terms; a densification cap starts on the
+                cap at each row's pressure, see add_block).
             volume: volume of each particle (m^3; m^2 in 2D); default spacing^dim.
                 Mass = density x volume.
         Raises:
@@ -624,7 +724,7 @@ class SnowBed:
                 raise InputError(f"stress must have shape ({n}, 6) (one Voigt row xx, yy, zz, "
                                  f"xy, yz, zx per particle, Pa) or (6,), got shape {s.shape}")
             s = np.ascontiguousarray(np.broadcast_to(s, (n, 6)))
-            _check_stress_in_cone(material, self.dim, s)
+            _check_stress_in_cone(material, self._model(material), self.dim, s)
         part = _Part(name, material, pts, spacing, vel, kinematic, s, vol)
         self.parts.append(part)
         return part
@@ -637,8 +737,9 @@ class SnowBed:
         """Concatenate the parts into flat arrays, with checks.
 
         Returns a dict of arrays: x (N,3), v (N,3), mass (N,), rho (N,), h (N,),
-        material (N,) int32, motion (N,) int8, sigma (N,6), part (N,) int32, and
-        the list of distinct material objects ("materials").
+        material (N,) int32, motion (N,) int8, sigma (N,6), part (N,) int32, the
+        list of distinct material objects ("materials") and their temperatures
+        ("temperature", (M,) deg C, NaN: unknown, for the SPH body's models).
         """
         if not self.parts:
             raise InputError("the snow bed has no particles: add a block first")
@@ -668,6 +769,7 @@ class SnowBed:
         arrays = {k: np.concatenate(v) for k, v in out.items()}
         _check_overlaps(arrays["x"][:, : self.dim], self.parts)
         arrays["materials"] = materials
+        arrays["temperature"] = np.array([_temperature(m) for m in materials], float)
         return arrays
 
 

@@ -262,7 +262,7 @@ class _Problem:
 
         u0 = np.clip(start.u(), 0.0, 1.0)
         sol = optimize.least_squares(fun, u0, jac=jac, bounds=(0.0, 1.0), method="trf",
-                                     x_scale="jac", max_nfev=max_nfev, xtol=1e-8, ftol=1e-8)
+                                     x_scale="jac", max_nfev=max_nfev, xtol=1e-7, ftol=1e-7)
         m = start.with_u(sol.x)
         e = fun(sol.x)
         return m, e, sol.jac, sol.x
@@ -667,6 +667,8 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
     dof_b = N - len(PARAMETERS)
     folds, fold_kind = _folds(data, eids)
     err_base = _heldout(e_b, J_b, prob.exp_of_point, n_exp, folds)
+    base_unc = _uncertainty(base, e_b, J_b)
+    trends = _residual_trends(prob, data, eids, e_b)
 
     table = {m: {"rounds": []} for m in cfg.mechanisms}
     current, e_cur, J_cur, err_cur = base, e_b, J_b, err_base
@@ -782,6 +784,23 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
                                f"(gain {f['extrapolation_gain']:.3g})")
             return reasons
 
+        # linearised pre-screen: the one-step (Gauss-Newton) held-out gain of
+        # adding the fingerprint to the current model costs no model run; a
+        # candidate that does not pass it is not fitted
+        passing = []
+        for m in cands:
+            Ja = np.column_stack([J_cur, stats_r[m]["S"]])
+            gl, sel = _gain(err_cur, _heldout(e_cur, Ja, prob.exp_of_point, n_exp, folds))
+            table[m].setdefault("linearised", []).append({"round": rnd + 1, "gain": gl,
+                                                          "gain_se": sel})
+            if np.isfinite(gl) and gl > cfg.gain_sigmas * sel:
+                passing.append(m)
+            else:
+                table[m]["verdict"] = (f"rejected: linearised held-out gain {gl:.3g} not above "
+                                       f"{cfg.gain_sigmas} SE ({sel:.2g}), round {rnd + 1}")
+        if not passing:
+            break
+        cands = passing
         best = cands[0]
         fb = fit_candidate(best)
         reasons = acceptable(best, fb)
@@ -861,9 +880,78 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             "max_increment": cfg.max_increment, "references": refs,
             "procedure": "score screen (BH) -> fit best -> linearised grouped CV gain -> "
                          "accept, refit, rescreen the rest"}
-    return Diagnosis(outcome, accepted, base.to_dict(), current.to_dict(), heldout,
+    base_d = base.to_dict()
+    base_d.update(base_unc)
+    base_d["residual_trends"] = trends
+    return Diagnosis(outcome, accepted, base_d, current.to_dict(), heldout,
                      {m: {k: v for k, v in s.items()} for m, s in table.items()}, ambiguous,
                      gof, noise.to_dict(), detectable, info, curves, cov, resid)
+
+
+def _uncertainty(model, e, J):
+    """Standard errors and the correlation matrix of the baseline parameters
+    (covariance max(1, chi2_red) (J^T J)^-1 in the [0, 1] coordinates, mapped by
+    the local derivative of each coordinate map).  phi and c trade off over a
+    narrow range of confinement: their correlation is reported."""
+    dof = max(1, e.size - J.shape[1])
+    s2 = max(1.0, float(e @ e) / dof)
+    cov_u = s2 * np.linalg.pinv(J.T @ J)
+    u = model.u()
+    d = np.empty(len(PARAMETERS))
+    for i, n in enumerate(PARAMETERS):
+        h = 1e-6
+        up = u.copy()
+        up[i] = min(1.0, up[i] + h)
+        lo = u.copy()
+        lo[i] = max(0.0, lo[i] - h)
+        d[i] = (model.with_u(up).theta[n] - model.with_u(lo).theta[n]) / (up[i] - lo[i])
+    cov = cov_u[:5, :5] * np.outer(d, d)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    return {"standard_errors": {n: float(v) for n, v in zip(PARAMETERS, se)},
+            "correlation": {"parameters": list(PARAMETERS), "matrix": corr.tolist()},
+            "phi_c_correlation": float(corr[2, 3])}
+
+
+def _residual_trends(prob, data, eids, e):
+    """Trend of the baseline residual along every covariate: per experiment the
+    mean whitened residual of each curve type, regressed on the covariate (log
+    for the strain rate); and along strain (the curve's point order, early /
+    late halves).  Reports slope z-scores (|z| > 3: a trend the noise does not
+    explain)."""
+    out = {}
+    rows = []
+    for (eid, yn, sl), t in zip(prob.ev.curve_slices, prob.types):
+        r = e[sl]
+        h = r.size // 2
+        rows.append((eid, t, float(r.mean()), float(r[:h].mean() - r[h:].mean()), r.size))
+    for cov in ("confining_pressure_Pa", "normal_stress_Pa", "strain_rate_1_s", "density_kg_m3",
+                "temperature_C"):
+        for t in sorted(set(prob.types)):
+            xs, ys = [], []
+            for eid, tt, m, _, n in rows:
+                if tt != t:
+                    continue
+                ex = data.experiments[eid]
+                v = ex.density_kg_m3 if cov == "density_kg_m3" else ex.conditions.get(cov)
+                if v is None:
+                    continue
+                xs.append(math.log(v) if cov == "strain_rate_1_s" else float(v))
+                ys.append(m * math.sqrt(n))
+            if len(xs) < 4 or len(set(xs)) < 2:
+                continue
+            res = stats.linregress(xs, ys)
+            z = res.slope / res.stderr if res.stderr > 0 else 0.0
+            out.setdefault(cov, {})[t] = {"slope_z": float(z), "n": len(xs)}
+    for t in sorted(set(prob.types)):
+        d = np.array([x[3] * math.sqrt(x[4]) for x in rows if x[1] == t])
+        if d.size >= 3:
+            out.setdefault("strain", {})[t] = {
+                "slope_z": float(d.mean() / (d.std(ddof=1) / math.sqrt(d.size)))
+                if d.std(ddof=1) > 0 else 0.0, "n": int(d.size)}
+    return out
 
 
 def _subspace_cosine(prob, model, eta0, Q, stats_r, a, b):

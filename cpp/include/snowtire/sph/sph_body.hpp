@@ -62,6 +62,23 @@ struct SymmetryPlane {
   }
 };
 
+// Initial internal variables q (model.n_internal() values) of a particle of
+// `model` that starts at the stress sigma (Voigt, Pa, tension positive):
+// model.init_internal(q), then, for a SnowModel with the densification cap,
+// the plastic compaction that puts the initial mean pressure p0 = -tr(sigma)/3
+// on the cap, e_c = lambda p0 / (p0 + p_y) (the inverse of the locking law
+// p_c = p_y e_c / (lambda - e_c)), where p0 > 0.  Why: a bed that starts at
+// its geostatic stress with e_c = 0 has p_c = 0 < p0 everywhere, so its first
+// step would compact every loaded particle at once (a silent jump of the
+// initial state, as a start outside the cone would be).  With e_c from p0 the
+// start is normally consolidated: the pressure the snow carries is its
+// pre-consolidation pressure, and only further loading compacts it.  The SPH
+// body uses this for every particle at construction; the Python start checks
+// use it (bound as _core.initial_internal) so they test the very state the
+// body starts from.
+void initial_internal_variables(const ConstitutiveModel& model, const double sigma[6],
+                                double* q);
+
 struct SPHTimers {
   double neighbours = 0, rates = 0, constitutive = 0, forces = 0, integrate = 0;  // s
   long long steps = 0;
@@ -69,7 +86,11 @@ struct SPHTimers {
 
 class SPHBody : public solver::Body {
  public:
-  SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams params);
+  // material_temperature: temperature (deg C) of each material's particles,
+  // handed to its model in the UpdateContext (one value per model; empty: all
+  // NaN, i.e. unknown: the models' reference temperature).
+  SPHBody(ParticleStore store, std::vector<ModelPtr> models, SPHParams params,
+          std::vector<double> material_temperature = {});
 
   std::string name() const override { return "sph"; }
   double stable_dt() const override;
@@ -88,6 +109,9 @@ class SPHBody : public solver::Body {
   //   kinetic_energy_at_forces  E_kin(t^n), v^n = v^(n-1/2) + (dt_prev/2) a^n
   // Without other forces (walls, contacts, damping, artificial stress):
   //   E_kin(t^n) + E_el + W_p + W_av - W_g = E_kin(0) + O(discretisation).
+  // With state-dependent moduli (a SnowModel's density or temperature terms)
+  // W_p uses each particle's moduli of the step, and E_el is the elastic
+  // (hypoelastic) work, not a potential of the present stress.
   double kinetic_energy_at_forces() const { return e_kin_n_; }
   double stress_work() const { return w_int_; }
   double elastic_energy() const { return w_int_ - w_plastic_; }
@@ -124,6 +148,18 @@ class SPHBody : public solver::Body {
   }
   void set_velocity_damping(double c) { prm_.velocity_damping = c; }
   const std::vector<ModelPtr>& models() const { return models_; }
+  // Temperature (deg C; NaN: unknown) of material m, settable between steps.
+  double material_temperature(int m) const;
+  void set_material_temperature(int m, double celsius);
+  // True when some material's elastic moduli depend on the state
+  // (ConstitutiveModel::state_dependent_moduli): the sound speed is then
+  // per particle instead of per material.
+  bool state_dependent_moduli() const { return any_varying_; }
+  // P-wave modulus K + 4G/3 (Pa) of particle i (storage index) at its present
+  // state (internal variables, density, material temperature, strain rate of
+  // the last rate pass): the sound speed sqrt(M / rho_i) of the stable step,
+  // the artificial viscosity and the divergence check.
+  double wave_modulus(std::size_t i) const;
   SPHTimers& timers() { return timers_; }
   const PairList& pairs() const { return pairs_; }
   long long n_rebuilds() const { return n_rebuilds_; }
@@ -176,8 +212,17 @@ class SPHBody : public solver::Body {
   double skin_ = 0.0;                              // m, skin of the current lists
   long long last_sort_step_ = -1000000000;
   long long n_rebuilds_ = 0;
+  // Reference moduli per material (Pa).  For a material whose moduli do not
+  // depend on the state (varying_[m] == 0) they are the moduli, and every
+  // pass uses them as before (the baseline's fast path, bit for bit); for one
+  // whose moduli vary the passes ask the model at each particle's state.
   std::vector<double> Kmat_, Gmat_;
   std::vector<double> inv_2G_, inv_3K_;            // 1/(2G), 1/(3K) per material (energy terms)
+  std::vector<uint8_t> varying_;                   // 1: state-dependent moduli
+  bool any_varying_ = false;
+  std::vector<double> temperature_;                // deg C per material (NaN: unknown)
+  // The model's context for particle i at its present state (dt: the step).
+  UpdateContext context(std::size_t i, double dt) const;
   // symmetry planes and their ghosts: x_g = Q x_parent + b, v_g = Q v_parent
   std::vector<SymmetryPlane> planes_;
   std::vector<int32_t> ghost_parent_;
