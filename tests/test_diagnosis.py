@@ -30,7 +30,7 @@ from discrepancy_data import generator as G
 
 from snowtire.calibration import load_measurements
 from snowtire.calibration.diagnosis import OUTCOMES, diagnose, write_diagnosis
-from snowtire.calibration.evaluate import LabEvaluator
+from snowtire.calibration._evaluate import LabEvaluator
 from snowtire.materials import SnowMaterial
 
 INC = D.CI_MAX_INCREMENT

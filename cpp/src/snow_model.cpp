@@ -15,6 +15,7 @@ namespace snowtire::sph {
 namespace {
 constexpr double kBolton = 0.8;        // phi_peak - phi_crit = 0.8 psi_peak (Bolton 1986)
 constexpr double kFactorFloor = 0.1;   // rate/temperature factors never below 10 %
+constexpr double kRateFloor = 1e-3;    // quasi-static floor of the rate, x rate_ref
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxIter = 60;
 constexpr int kMaxCorner = 50;
@@ -84,9 +85,14 @@ void SnowModel::elastic_moduli(const double*, const UpdateContext& ctx, double& 
 }
 
 double SnowModel::rate_factor(const UpdateContext& ctx) const {
-  if (mech_.rate_coefficient == 0.0 || !(ctx.strain_rate > 0.0)) return 1.0;
+  // rate < 0: unknown (no effect).  A known rate is clamped below at the
+  // quasi-static floor kRateFloor x rate_ref (three decades below the
+  // reference, the slowest lab tests), so a particle at rest and one creeping
+  // very slowly get the same strength (continuous at rate 0).
+  if (mech_.rate_coefficient == 0.0 || !(ctx.strain_rate >= 0.0)) return 1.0;
+  const double rate = std::max(ctx.strain_rate, kRateFloor * mech_.rate_reference);
   return std::max(kFactorFloor,
-                  1.0 + mech_.rate_coefficient * std::log(ctx.strain_rate / mech_.rate_reference));
+                  1.0 + mech_.rate_coefficient * std::log(rate / mech_.rate_reference));
 }
 
 double SnowModel::cohesion_factor(const UpdateContext& ctx) const {

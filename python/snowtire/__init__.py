@@ -20,6 +20,7 @@ from .sph import (
     road_bed,
 )
 from .views import FEView, RigidView, SnowView
+from .calibration.diagnosis import diagnose  # noqa: E402 - after the core types it uses
 
 __version__ = "0.1.0"
 
@@ -35,5 +36,5 @@ __all__ = [
     "Simulation", "Scene", "SnowView", "FEView", "RigidView", "Wall", "BodyHandle",
     "ContactHandle", "pavement", "HistoryWriter", "ParticleSeriesWriter", "read_history",
     "kernel_value", "kernel_dwdr", "lattice", "lattice_spacings", "road_bed", "material_point",
-    "tire", "fem", "set_threads", "__version__",
+    "tire", "fem", "set_threads", "diagnose", "__version__",
 ]

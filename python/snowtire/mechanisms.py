@@ -49,8 +49,27 @@ class Parameter:
     role: str
     source: str = ""
 
+    def __post_init__(self):
+        text("name", self.name)
+        text("field", self.field)
+        text("unit", self.unit)
+        if self.role not in ("effect", "shape", "reference"):
+            raise InputError(f"role must be one of ['effect', 'shape', 'reference'], got "
+                             f"{_show(self.role)}")
+        try:
+            lo, hi = (float(b) for b in self.bounds)
+        except (TypeError, ValueError):
+            raise InputError(f"bounds must be (low, high) numbers, got {_show(self.bounds)}") \
+                from None
+        if not lo <= hi:
+            raise InputError(f"bounds must be (low, high) with low <= high, got {self.bounds!r}")
+        d = finite("default", self.default, self.unit)
+        if not lo <= d <= hi:
+            raise InputError(f"default {d!r} ({self.unit}) must lie within bounds {self.bounds!r}")
+
     def to_model(self, value: float) -> float:
         """The value in the model's units (deg -> rad)."""
+        value = finite(self.name, value, self.unit)
         return math.radians(value) if self.unit == "deg" else float(value)
 
 
@@ -65,6 +84,16 @@ class MechanismSpec:
     covariate: str
     signature: str
     source: str
+
+    def __post_init__(self):
+        text("name", self.name)
+        if not isinstance(self.parameters, tuple) or not self.parameters or not all(
+                isinstance(p, Parameter) for p in self.parameters):
+            raise InputError(f"parameters must be a non-empty tuple of Parameter, got "
+                             f"{_show(self.parameters)}")
+        if not any(p.role == "effect" for p in self.parameters):
+            raise InputError(f"mechanism {self.name!r} needs at least one effect parameter")
+        text("covariate", self.covariate)
 
     @property
     def effects(self) -> tuple:
@@ -239,10 +268,8 @@ class Mechanisms(Mapping):
         """{name: {parameter: value}} (plain dicts, the catalogue's units)."""
         return {n: dict(p) for n, p in self._items}
 
-    def core(self, references: Mapping | None = None):
-        """The C++ ``SnowMechanisms`` (SI, radians).  ``references``: optional
-        {parameter name: value} for reference parameters of *switched-on*
-        mechanisms (a diagnosis centres them on the data)."""
+    def core(self):
+        """The C++ ``SnowMechanisms`` (SI, radians) of the switched-on terms."""
         from . import _core
 
         m = _core.SnowMechanisms()

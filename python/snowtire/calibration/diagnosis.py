@@ -5,7 +5,7 @@ extended model gains on data the fit did not see.
 The procedure (docs/discrepancy.md; shared/DISCREPANCY.md; thresholds in
 :mod:`snowtire.calibration.thresholds`):
 
-1. **Noise model** from replicates (:mod:`.noise`): per-point part and a
+1. **Noise model** from replicates (:mod:`._noise`): per-point part and a
    per-curve offset; every residual is whitened by it, so n points of one curve
    are not n independent pieces of evidence.
 2. **Baseline fit**: the five Drucker-Prager parameters by bounded
@@ -50,14 +50,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import optimize, stats
 
-from .._validate import InputError, _show, boolean, integer, path_like, positive
+from .._validate import InputError, _show, integer, path_like, positive
 from ..materials import SnowMaterial
 from ..mechanisms import CATALOGUE, MECHANISM_NAMES
 from . import thresholds as T
 from .data import LAB_TESTS, MeasuredData, MeasuredDataWarning, load_measurements, replicate_sets
-from .evaluate import LabEvaluator, experiment_condition
+from ._evaluate import LabEvaluator, experiment_condition
 from .fit import BOUNDS, PARAMETERS, UNITS
-from .noise import Whitener, estimate_noise
+from ._noise import Whitener, estimate_noise
 
 __all__ = ["OUTCOMES", "Diagnosis", "DiagnosisConfig", "diagnose"]
 
@@ -494,6 +494,17 @@ class Diagnosis:
     covariates: dict = field(default_factory=dict, repr=False)
     residuals: dict = field(default_factory=dict, repr=False)
 
+    def __post_init__(self):
+        if self.outcome not in OUTCOMES:
+            raise InputError(f"outcome must be one of {list(OUTCOMES)}, got {_show(self.outcome)}")
+        if not isinstance(self.causes, list) or any(c not in CATALOGUE for c in self.causes):
+            raise InputError(f"causes must be a list of mechanism names {list(CATALOGUE)}, "
+                             f"got {_show(self.causes)}")
+        for name in ("baseline", "extended", "heldout", "mechanisms", "gof", "noise",
+                     "detectable", "info"):
+            if not isinstance(getattr(self, name), dict):
+                raise InputError(f"{name} must be a dict, got {_show(getattr(self, name))}")
+
     def to_dict(self) -> dict:
         """The diagnosis.json content (plain types)."""
         return _plain({
@@ -612,15 +623,18 @@ def diagnose(data, config: DiagnosisConfig | None = None, **overrides) -> Diagno
         Diagnosis (``.outcome``, ``.causes``, ``.to_dict()`` for diagnosis.json).
     """
     t0 = time.perf_counter()
-    if isinstance(data, MeasuredData):
-        pass
-    else:
-        data = load_measurements(path_like("data", data))
     cfg = config or DiagnosisConfig()
     if not isinstance(cfg, DiagnosisConfig):
         raise InputError(f"config must be a DiagnosisConfig, got {_show(cfg)}")
     if overrides:
+        known = set(DiagnosisConfig.__dataclass_fields__)
+        bad = sorted(set(overrides) - known)
+        if bad:
+            raise InputError(f"diagnose: unknown option(s) {bad}; the options are the fields "
+                             f"of DiagnosisConfig: {sorted(known)}")
         cfg = replace(cfg, **overrides)
+    if not isinstance(data, MeasuredData):
+        data = load_measurements(path_like("data", data))
     data = _sort_curves(data)
     lab = [k for k, e in data.experiments.items() if e.test_type in LAB_TESTS
            and data.observations.get(k)]
@@ -1117,11 +1131,13 @@ def write_diagnosis(diag: Diagnosis, out) -> dict:
     """Write OUT/diagnosis.json and OUT/report.md (plots as PNG beside it when
     matplotlib is installed).  Returns {name: path}."""
     import os
+    if not isinstance(diag, Diagnosis):
+        raise InputError(f"diag must be a Diagnosis (from diagnose), got {_show(diag)}")
     out = path_like("out", out)
     os.makedirs(out, exist_ok=True)
     paths = {"json": os.path.join(out, "diagnosis.json"), "report": os.path.join(out, "report.md")}
     with open(paths["json"], "w", encoding="utf-8") as f:
         json.dump(diag.to_dict(), f, indent=1, sort_keys=False)
-    from .report import write_report
+    from ._report import write_report
     paths.update(write_report(diag, out))
     return paths

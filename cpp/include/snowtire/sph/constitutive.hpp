@@ -139,7 +139,7 @@ struct SnowMechanisms {
   //   p_c = p_y e_c / (lambda - e_c)  (e_c -> lambda: compaction saturates)
   double cap_max_compaction = 0.0;     // lambda (-), 0: off
   double cap_pressure = 30.0e3;        // p_y (Pa)
-  // rate_dependence: F_rate = max(0.1, 1 + m ln(rate / rate_ref))
+  // rate_dependence: F_rate = max(0.1, 1 + m ln(max(rate, 1e-3 rate_ref) / rate_ref)); rate < 0: unknown
   double rate_coefficient = 0.0;       // m (-), 0: off
   double rate_reference = 1.0e-4;      // rate_ref (1/s)
   // interlocking: phi_m = phi + dphi g(kappa), g = 2 t / (1 + t^2), t = kappa/kappa_p;
