@@ -148,6 +148,19 @@ def test_one_diagnosis_time_is_reported(ensemble):
     secs = [r["seconds"] for r in ensemble]
     print(f"diagnosis seconds: median {np.median(secs):.2f}, max {max(secs):.2f}, "
           f"n {len(secs)}")
+    summary = {}
+    for kind, mech in [("mechanism", m) for m in D.MECHANISM_NAMES] + [("null", None),
+                                                                       ("shifted", None)]:
+        rs = _by(ensemble, kind, mech)
+        key = mech or kind
+        summary[key] = {
+            "n": len(rs), "seconds_median": float(np.median([r["seconds"] for r in rs])),
+            "outcomes": {o: sum(r["outcome"] == o for r in rs) for o in OUTCOMES},
+            "first_cause_hits": sum(r["causes"][:1] == [mech] for r in rs) if mech else None,
+            "extra_causes": sum(len(r["causes"]) > 1 for r in rs),
+            "fresh_gain_min": min([r["fresh_gain"] for r in rs if "fresh_gain" in r],
+                                  default=None)}
+    print("ENSEMBLE " + json.dumps(summary))
     assert all(s > 0 for s in secs)
 
 
@@ -323,7 +336,12 @@ def test_slow_null_ensemble_fdr_and_uniformity():
     disc = sum(r["outcome"] == "discrepancy" for r in rs)
     p = np.array([v for r in rs for v in r["p"].values()])
     ks = stats.kstest(p, "uniform")
+    # the one-parameter mechanisms alone (temperature's two-parameter statistic
+    # puts the wrong-sign half at p = 1, which is not uniform by construction)
+    p1 = np.array([v for r in rs for m, v in r["p"].items() if m != "temperature"])
     print(json.dumps({"n": len(rs), "discrepancy": disc,
                       "outcomes": {o: sum(r["outcome"] == o for r in rs) for o in OUTCOMES},
-                      "ks_p": ks.pvalue, "frac_p_below_0.05": float((p < 0.05).mean())}))
+                      "ks_p": ks.pvalue, "ks_p_one_parameter": stats.kstest(p1, "uniform").pvalue,
+                      "frac_p_below_0.05": float((p < 0.05).mean()),
+                      "frac_p_below_0.05_one_parameter": float((p1 < 0.05).mean())}))
     assert disc / len(rs) <= 0.10

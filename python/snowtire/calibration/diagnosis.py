@@ -704,6 +704,8 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             norm_t = np.linalg.norm(St)
             iota = norm_t / norm_s if norm_s > 0 else 0.0
             k = S.shape[1]
+            if norm_s <= 0:
+                table[m]["no_information"] = True
             if norm_t <= 0:
                 z, p = 0.0, 1.0
             elif k == 1:
@@ -856,10 +858,19 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
                          ("statistic", "p_value", "q_value", "identifiability")})
         if "verdict" not in table[m]:
             sig_rounds = [x["round"] for x in table[m]["rounds"] if x["q_value"] <= cfg.fdr]
-            table[m]["verdict"] = (
-                "not screened" if not r else "not significant" if not sig_rounds else
-                f"significant in round(s) {sig_rounds}, not fitted: a stronger mechanism was "
-                "tried first" + (" and explained it" if accepted else ""))
+            last = r.get("round")
+            if not r:
+                v = "not screened"
+            elif table[m].get("no_information"):
+                v = "no information: the data do not vary what it acts on"
+            elif not sig_rounds:
+                v = "not significant"
+            elif last not in sig_rounds:
+                v = (f"significant in round(s) {sig_rounds}, not in round {last} once "
+                     f"{', '.join(accepted[:last - 1])} was accepted")
+            else:
+                v = f"significant in round {last}, not fitted: a stronger candidate came first"
+            table[m]["verdict"] = v
         table[m]["covariate"] = CATALOGUE[m].covariate
 
     chi2_f = float(e_cur @ e_cur)

@@ -116,7 +116,7 @@ def _consolidation(nc, target_cols, value):
     return dL, mode, target
 
 
-def _path_triaxial(model, rho, s3, e):
+def _path_triaxial(model, rho, s3, e, **ctx):
     nc = CONSOLIDATION_POINTS
     all3 = [0, 1, 2, 3, 4, 5]
     dL0, m0, t0 = _consolidation(nc, all3, 0.0)
@@ -129,23 +129,23 @@ def _path_triaxial(model, rho, s3, e):
     t1 = np.zeros((n, 6))
     t1[:, :2] = -s3
     r = mp.run_path(model, np.vstack([dL0, dL1]), np.vstack([m0, m1]), np.vstack([t0, t1]),
-                    density=rho)
+                    density=rho, **ctx)
     r.reference_row = nc
     return {"deviatoric_stress_Pa": r.deviator[nc:], "volumetric_strain":
             r.volumetric_strain[nc:]}
 
 
-def _path_oedometer(model, rho, e):
+def _path_oedometer(model, rho, e, **ctx):
     n = e.size - 1
     if n == 0:
         return {"axial_stress_Pa": np.zeros(1)}
     dL = np.zeros((n, 9))
     dL[:, 8] = np.diff(np.log1p(-e))
-    r = mp.run_path(model, dL, np.zeros((n, 6), np.int32), np.zeros((n, 6)), density=rho)
+    r = mp.run_path(model, dL, np.zeros((n, 6), np.int32), np.zeros((n, 6)), density=rho, **ctx)
     return {"axial_stress_Pa": r.axial_stress}
 
 
-def _path_shear(model, rho, sn, g):
+def _path_shear(model, rho, sn, g, **ctx):
     nc = CONSOLIDATION_POINTS
     dL0, m0, t0 = _consolidation(nc, [2], sn)
     n = g.size - 1
@@ -156,7 +156,7 @@ def _path_shear(model, rho, sn, g):
     t1 = np.zeros((n, 6))
     t1[:, 2] = -sn
     r = mp.run_path(model, np.vstack([dL0, dL1]), np.vstack([m0, m1]), np.vstack([t0, t1]),
-                    density=rho)
+                    density=rho, **ctx)
     return {"shear_stress_Pa": r.stress[nc:, 5]}
 
 
@@ -170,6 +170,7 @@ class _Exp:
     condition: float
     grid: np.ndarray
     where: dict          # y_name -> indices into grid of each data x (file order)
+    ctx: dict = field(default_factory=dict)   # strain_rate (1/s), temperature (deg C)
 
 
 def _prepare(data: MeasuredData, eid: str, max_inc: float) -> _Exp:
@@ -194,16 +195,19 @@ def _prepare(data: MeasuredData, eid: str, max_inc: float) -> _Exp:
                 f"model (a monotonic compression-positive path), got {c.x[i]!r} at point {i}")
     grid = _grid(np.concatenate(list(xs.values())), max_inc)
     where = {yn: np.searchsorted(grid, x) for yn, x in xs.items()}
-    return _Exp(eid, tt, e.density_kg_m3, cond, grid, where)
+    ctx = {k: float(e.conditions[c]) for k, c in (("strain_rate", "strain_rate_1_s"),
+                                                  ("temperature", "temperature_C"))
+           if e.conditions.get(c) is not None}
+    return _Exp(eid, tt, e.density_kg_m3, cond, grid, where, ctx)
 
 
 def _run(model, ex: _Exp) -> dict:
     if ex.test_type == "triaxial":
-        out = _path_triaxial(model, ex.rho, ex.condition, ex.grid)
+        out = _path_triaxial(model, ex.rho, ex.condition, ex.grid, **ex.ctx)
     elif ex.test_type == "oedometer":
-        out = _path_oedometer(model, ex.rho, ex.grid)
+        out = _path_oedometer(model, ex.rho, ex.grid, **ex.ctx)
     else:
-        out = _path_shear(model, ex.rho, ex.condition, ex.grid)
+        out = _path_shear(model, ex.rho, ex.condition, ex.grid, **ex.ctx)
     return {yn: out[yn][idx] for yn, idx in ex.where.items()}
 
 
