@@ -747,7 +747,7 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             spec = CATALOGUE[m]
             St, S = stats_r[m]["St"], stats_r[m]["S"]
             beta = np.linalg.lstsq(St, e_cur, rcond=1e-12)[0]       # GN step in effect/top
-            beta = np.clip(beta * T.FINGERPRINT_STEP / T.FINGERPRINT_STEP, 0.0, 1.0)
+            beta = np.clip(beta, 0.0, 1.0)                            # S is per unit of effect/top
             eff = {**current.effects,
                    m: {p.name: float(b) * p.bounds[1] for p, b in zip(spec.effects, beta)}}
             st = _Model(current.theta, eff, current.references,
