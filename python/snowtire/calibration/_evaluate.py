@@ -23,7 +23,7 @@ from .. import _core
 from .. import material_point as mp
 from ..materials import SnowMaterial
 from .data import CURVES, LAB_TESTS, MeasuredData
-from .fit import CONSOLIDATION_POINTS, _grid
+from .fit import CONSOLIDATION_POINTS, _consolidation, _grid
 
 __all__ = ["LabEvaluator"]
 
@@ -40,15 +40,6 @@ class _Path:
     target: np.ndarray
     start: int                       # row of the consolidated state
     where: dict                      # y_name -> rows of the data x in the output
-
-
-def _consolidation(nc, cols, value):
-    dL = np.zeros((nc, 9))
-    mode = np.zeros((nc, 6), np.int32)
-    mode[:, cols] = mp.STRESS
-    target = np.zeros((nc, 6))
-    target[:, cols] = -value * np.linspace(0.0, 1.0, nc + 1)[1:, None]
-    return dL, mode, target
 
 
 def _path(test_type, condition, grid):
