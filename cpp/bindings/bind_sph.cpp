@@ -1,5 +1,6 @@
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -306,6 +307,36 @@ void bind_sph(py::module_& m) {
                     "Gravity (m/s^2), settable between steps.")
       .def_property("velocity_damping", [](SPHBody& b) { return b.params().velocity_damping; },
                     &SPHBody::set_velocity_damping, "Mass-proportional damping (1/s).")
+      .def("set_external_force",
+           [](SPHBody& b, darr f) {
+             const std::size_t n = b.particles().n;
+             if (f.ndim() != 2 || static_cast<std::size_t>(f.shape(0)) != n || f.shape(1) != 3)
+               throw py::value_error("external force must have shape (" + std::to_string(n) +
+                                     ", 3) (N, one row per particle in storage order)");
+             try {
+               b.set_external_force(std::vector<double>(f.data(), f.data() + f.size()));
+             } catch (const std::invalid_argument& e) { throw py::value_error(e.what()); }
+           },
+           py::arg("force"),
+           "External force on each particle (N; N/m in 2D), (n, 3) in the present storage "
+           "order (rows of x, id); each row then travels with its particle through the "
+           "re-sorting.  Every step adds f/m to the free particles' acceleration, until set "
+           "again or cleared (pressure boundaries, prescribed loads).")
+      .def("clear_external_force", &SPHBody::clear_external_force,
+           "Set every external force to zero.")
+      .def_property_readonly("external_force",
+                             [](const SPHBody& b) -> py::object {
+                               const double* f = b.external_force();
+                               if (!f) return py::none();
+                               const auto n = static_cast<py::ssize_t>(b.particles().n);
+                               py::array_t<double> out({n, static_cast<py::ssize_t>(3)});
+                               std::copy(f, f + 3 * n, out.mutable_data());
+                               return out;
+                             },
+                             "A copy (n, 3) of the external forces in storage order (N), or "
+                             "None when none was set.")
+      .def("external_work", &SPHBody::external_work,
+           "Cumulative work of the external forces on the free particles (J; J/m in 2D).")
       .def("material_temperature", &SPHBody::material_temperature, py::arg("material"),
            "Temperature (deg C; NaN: unknown) of material k's particles.")
       .def("set_material_temperature", &SPHBody::set_material_temperature, py::arg("material"),

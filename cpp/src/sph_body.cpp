@@ -306,6 +306,28 @@ std::array<long long, 2> SPHBody::set_active_window(int axis, double lo, double 
   return {frozen, changed};
 }
 
+void SPHBody::set_external_force(const std::vector<double>& f) {
+  const std::size_t n = p_.n;
+  if (f.size() != 3 * n)
+    throw std::invalid_argument("external force must have " + std::to_string(n) +
+                                " rows of 3 (N), got " + std::to_string(f.size()) + " values");
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (!std::isfinite(f[k]))
+      throw std::invalid_argument("external force must be finite, got a non-finite value in row " +
+                                  std::to_string(k / 3));
+  if (ext_slot_ < 0) ext_slot_ = p_.add_aux(3);
+  double* dst = p_.aux[ext_slot_].data();
+  for (std::size_t i = 0; i < n; ++i) {
+    dst[3 * i] = f[3 * i];
+    dst[3 * i + 1] = f[3 * i + 1];
+    dst[3 * i + 2] = prm_.dim == 3 ? f[3 * i + 2] : 0.0;
+  }
+}
+
+void SPHBody::clear_external_force() {
+  if (ext_slot_ >= 0) std::fill(p_.aux[ext_slot_].begin(), p_.aux[ext_slot_].end(), 0.0);
+}
+
 long long SPHBody::n_frozen() const {
   long long c = 0;
   for (std::size_t i = 0; i < p_.n; ++i) c += p_.motion[i] == Frozen;
@@ -822,6 +844,16 @@ void SPHBody::force_pass() {
     for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
       acc[3 * i] = gx; acc[3 * i + 1] = gy; acc[3 * i + 2] = gz;
     }
+    if (const double* fe = external_force()) {    // set_external_force: a += f / m
+      const double* mass = p_.mass.data();
+#pragma omp parallel for schedule(static) if (par)
+      for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
+        const double im = 1.0 / mass[i];
+        acc[3 * i] += fe[3 * i] * im;
+        acc[3 * i + 1] += fe[3 * i + 1] * im;
+        if (DIM == 3) acc[3 * i + 2] += fe[3 * i + 2] * im;
+      }
+    }
   }
   const double* x = p_.x.data();
   const double* v = p_.v.data();
@@ -1156,8 +1188,9 @@ void SPHBody::integrate(double dt_kick, double dt) {
   // exactly the gravity share of the kinetic-energy change for constant g.
   const double half_prev = 0.5 * dt_prev_;
   const double g0 = g_force_[0], g1 = g_force_[1], g2 = g_force_[2];
-  double gp = 0.0, ekn = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : gp, ekn) if (p_.n >= kParallelMin)
+  const double* fe = external_force();
+  double gp = 0.0, ekn = 0.0, ep = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : gp, ekn, ep) if (p_.n >= kParallelMin)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i) {
     double* v = &p_.v[3 * i];
     double* x = &p_.x[3 * i];
@@ -1166,6 +1199,7 @@ void SPHBody::integrate(double dt_kick, double dt) {
       const double vn[3] = {v[0] + half_prev * a[0], v[1] + half_prev * a[1],
                             dim == 3 ? v[2] + half_prev * a[2] : v[2]};
       gp += p_.mass[i] * (g0 * vn[0] + g1 * vn[1] + g2 * vn[2]);
+      if (fe) ep += fe[3 * i] * vn[0] + fe[3 * i + 1] * vn[1] + fe[3 * i + 2] * vn[2];
       ekn += p_.mass[i] * (vn[0] * vn[0] + vn[1] * vn[1] + vn[2] * vn[2]);
       for (int d = 0; d < dim; ++d) v[d] += dt_kick * a[d];
       if (damp > 0.0)  // implicit in v: unconditionally stable for any c dt
@@ -1177,6 +1211,10 @@ void SPHBody::integrate(double dt_kick, double dt) {
   }
   w_grav_ += half_prev * (g_power_ + gp);
   g_power_ = gp;
+  // external forces: trapezoidal, as gravity (a force changed between steps
+  // makes it first order over that one step)
+  w_ext_ += half_prev * (ext_power_ + ep);
+  ext_power_ = ep;
   e_kin_n_ = 0.5 * ekn;
   if (!planes_.empty()) reflect_through_planes();
   ++step_;

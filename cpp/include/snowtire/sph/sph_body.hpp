@@ -147,6 +147,25 @@ class SPHBody : public solver::Body {
     if (prm_.dim == 2) prm_.gravity[2] = 0.0;
   }
   void set_velocity_damping(double c) { prm_.velocity_damping = c; }
+  // External force per particle (N; N/m in 2D): f holds 3 n values, rows in the
+  // storage order at the call; from then on each row travels with its particle
+  // through the re-sorting (an aux field of the store).  Every step adds
+  // f_i / m_i to the acceleration of the free particles (the momentum
+  // equation's body-force term), until it is set again or cleared.  For
+  // pressure boundaries (a confining pressure on a specimen's outer layer) and
+  // other prescribed loads; the z column is ignored in 2D.  Throws
+  // std::invalid_argument for a wrong size or a non-finite value.
+  void set_external_force(const std::vector<double>& f);
+  void clear_external_force();
+  bool has_external_force() const { return ext_slot_ >= 0; }
+  // the current external forces (3 n, storage order), nullptr when none
+  const double* external_force() const {
+    return ext_slot_ >= 0 ? p_.aux[ext_slot_].data() : nullptr;
+  }
+  // Cumulative work of the external forces on the free particles (J; J/m in
+  // 2D), trapezoidal at the force instants as gravity_work(), and entering the
+  // energy balance beside it: E_kin + E_el + W_p + W_av - W_g - W_ext = E_kin(0).
+  double external_work() const { return w_ext_; }
   const std::vector<ModelPtr>& models() const { return models_; }
   // Temperature (deg C; NaN: unknown) of material m, settable between steps.
   double material_temperature(int m) const;
@@ -250,6 +269,10 @@ class SPHBody : public solver::Body {
   std::vector<int8_t> frozen_mask_;                // 1 for Frozen (at the last list build)
   long long step_ = 0;
   double last_time_ = 0.0;
+  // external forces (set_external_force): aux slot, -1 for none; their
+  // cumulative work (J) and power at the last force instant (W)
+  int ext_slot_ = -1;
+  double w_ext_ = 0.0, ext_power_ = 0.0;
 };
 
 }  // namespace snowtire::sph
