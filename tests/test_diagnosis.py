@@ -24,13 +24,12 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
-
 from discrepancy_data import design as D
 from discrepancy_data import generator as G
 
 from snowtire.calibration import load_measurements
-from snowtire.calibration.diagnosis import OUTCOMES, diagnose, write_diagnosis
 from snowtire.calibration._evaluate import LabEvaluator
+from snowtire.calibration.diagnosis import OUTCOMES, diagnose, write_diagnosis
 from snowtire.materials import SnowMaterial
 
 INC = D.CI_MAX_INCREMENT

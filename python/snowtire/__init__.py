@@ -5,6 +5,7 @@ SI units everywhere (m, kg, s, N, Pa); stresses tension-positive inside.
 from . import _core, fem, material_point, pavement, tire
 from ._core import DivergenceError
 from ._validate import InputError
+from .calibration.diagnosis import diagnose
 from .handles import BodyHandle, ContactHandle, Wall
 from .io import HistoryWriter, ParticleSeriesWriter, read_history
 from .materials import ElasticMaterial, SnowMaterial
@@ -20,7 +21,6 @@ from .sph import (
     road_bed,
 )
 from .views import FEView, RigidView, SnowView
-from .calibration.diagnosis import diagnose  # noqa: E402 - after the core types it uses
 
 __version__ = "0.1.0"
 

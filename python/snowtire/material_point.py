@@ -9,7 +9,6 @@ engineering (dL/L0, dV/V0).  Axis 2 (z) is the specimen axis.
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 import numpy as np

@@ -7,7 +7,7 @@ import tempfile
 
 import snowtire as st
 from snowtire.calibration.diagnosis import Diagnosis, DiagnosisConfig, diagnose, write_diagnosis
-from snowtire.mechanisms import CATALOGUE, MechanismSpec, Mechanisms, Parameter
+from snowtire.mechanisms import CATALOGUE, Mechanisms, MechanismSpec, Parameter
 
 from .case import Case
 

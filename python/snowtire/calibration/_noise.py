@@ -56,7 +56,7 @@ class Whitener:
         self.n = y.size
         self.scale_inv = np.empty(self.n)           # 1 / (f sigma)
         self.blocks = []                            # (slice, u (unit), c)
-        for (eid, yn, sl), t in zip(slices, curve_types):
+        for (_eid, _yn, sl), t in zip(slices, curve_types):
             nt = noise.types[t]
             yc, sc = y[sl], y_sigma[sl]
             S = max(float(np.abs(yc).max()), 1e-300)

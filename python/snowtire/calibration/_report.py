@@ -32,7 +32,7 @@ def _plots(diag, out) -> dict:
             kinds.setdefault((diag.covariates[eid]["test_type"], yn), []).append((eid, c))
     fig, axes = plt.subplots(1, len(kinds), figsize=(5 * len(kinds), 4), squeeze=False)
     for ax, ((tt, yn), items) in zip(axes[0], sorted(kinds.items())):
-        for eid, c in items[:6]:
+        for _eid, c in items[:6]:
             ax.plot(c["x"], c["y"], ".", ms=2)
             if c["baseline"] is not None:
                 ax.plot(c["x"], c["baseline"], "k--", lw=0.8)
@@ -107,7 +107,8 @@ def write_report(diag, out) -> dict:
                  f" | {_f(s.get('identifiability'), '{:.3f}')} | {_f(s.get('gain'), '{:.4f}')} "
                  f"| {_f(s.get('gain_se'), '{:.4f}')} | {_f(s.get('extrapolation_gain'), '{:.4f}')}"
                  f" | {eff or '-'} | {s['verdict']} |")
-    L += ["", "## Parameters", "", "| parameter | baseline | extended | unit |", "|---|---|---|---|"]
+    L += ["", "## Parameters", "", "| parameter | baseline | extended | unit |",
+          "|---|---|---|---|"]
     for k, v in diag.baseline["parameters"].items():
         L.append(f"| {k} | {v:.5g} | {diag.extended['parameters'][k]:.5g} | "
                  f"{diag.baseline['units'][k]} |")

@@ -54,10 +54,10 @@ from .._validate import InputError, _show, integer, path_like, positive
 from ..materials import SnowMaterial
 from ..mechanisms import CATALOGUE, MECHANISM_NAMES
 from . import thresholds as T
-from .data import LAB_TESTS, MeasuredData, MeasuredDataWarning, load_measurements, replicate_sets
 from ._evaluate import LabEvaluator, experiment_condition
-from .fit import BOUNDS, PARAMETERS, UNITS
 from ._noise import Whitener, estimate_noise
+from .data import LAB_TESTS, MeasuredData, MeasuredDataWarning, load_measurements, replicate_sets
+from .fit import BOUNDS, PARAMETERS, UNITS
 
 __all__ = ["OUTCOMES", "Diagnosis", "DiagnosisConfig", "diagnose"]
 
@@ -743,9 +743,10 @@ def _run(prob, data, eids, cfg, dropped, other, t0):
             break
         fitted = {}
 
-        def fit_candidate(m):
+        def fit_candidate(m, current=current, e_cur=e_cur, J_cur=J_cur, err_cur=err_cur,
+                          stats_r=stats_r, disp=disp, fitted=fitted):
             spec = CATALOGUE[m]
-            St, S = stats_r[m]["St"], stats_r[m]["S"]
+            St = stats_r[m]["St"]
             beta = np.linalg.lstsq(St, e_cur, rcond=1e-12)[0]       # GN step in effect/top
             beta = np.clip(beta, 0.0, 1.0)                            # S is per unit of effect/top
             eff = {**current.effects,
@@ -948,7 +949,7 @@ def _residual_trends(prob, data, eids, e):
     explain)."""
     out = {}
     rows = []
-    for (eid, yn, sl), t in zip(prob.ev.curve_slices, prob.types):
+    for (eid, _yn, sl), t in zip(prob.ev.curve_slices, prob.types):
         r = e[sl]
         h = r.size // 2
         rows.append((eid, t, float(r.mean()), float(r[:h].mean() - r[h:].mean()), r.size))
@@ -1075,7 +1076,7 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
           f"{[round(v / 1e3, 3) for v in s3]} kPa)"] = extra_ids
     has_vol = any("volumetric_strain" in data.observations[e] for e in tri)
     if not has_vol:
-        vid = f"__sep_vol"
+        vid = "__sep_vol"
         exps[vid] = Experiment(vid, "triaxial", e0.density_kg_m3, dict(e0.conditions))
         exps[vid + "/curves"] = {"volumetric_strain": Curve(c0.x_name, c0.x, "volumetric_strain",
                                                             np.full(c0.x.size, 1e-3), None)}
@@ -1085,7 +1086,7 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
     for desc, ids in cands.items():
         ev = LabEvaluator(data, ids, prob.cfg.max_increment, threads=1, experiments=exps)
         try:
-            def eta(mm):
+            def eta(mm, ev=ev):
                 return ev(mm.material())
 
             base_eta = eta(model)
