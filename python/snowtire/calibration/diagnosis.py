@@ -250,12 +250,7 @@ class _Problem:
 
         def jac(u):
             r0 = fun(u)
-            J = np.empty((r0.size, u.size))
-            for i in range(u.size):
-                h = 1e-5 if u[i] + 1e-5 <= 1.0 else -1e-5
-                up = u.copy()
-                up[i] += h
-                J[:, i] = (self.resid(start.with_u(up)) - r0) / h
+            J = _fd_jacobian(lambda v: self.resid(start.with_u(v)), u, u.size, r0)
             cache.clear()
             cache[u.tobytes()] = r0
             return J
@@ -1081,6 +1076,10 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
         exps[vid + "/curves"] = {"volumetric_strain": Curve(c0.x_name, c0.x, "volumetric_strain",
                                                             np.full(c0.x.size, 1e-3), None)}
         cands["volumetric strain measured in the triaxial tests"] = [vid]
+    # the existing data's part of both augmented matrices (the same for every candidate)
+    eta0 = prob.predict(model)
+    S0 = np.column_stack([prob.fingerprint(model, eta0, m)[:, 0] for m in (a, b)])
+    J0 = _fd_jacobian(lambda v: prob.resid(model.with_u(v)), model.u(), len(PARAMETERS))
     best, tried = None, []
     rel = np.median([v["relative_point"] for v in noise.types.values()]) or 0.02
     for desc, ids in cands.items():
@@ -1097,22 +1096,14 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
                 eff = {**model.effects, m: {p.name: T.FINGERPRINT_STEP * p.bounds[1]
                                             for p in spec.effects[:1]}}
                 cols.append((eta(_Model(model.theta, eff, model.references)) - base_eta) * sc)
-            Jn = []
-            u = model.u()
-            for i in range(len(PARAMETERS)):
-                up = u.copy()
-                up[i] += 1e-5 if up[i] + 1e-5 <= 1 else -1e-5
-                Jn.append((eta(model.with_u(up)) - base_eta) * sc / 1e-5)
+            Jn = _fd_jacobian(lambda v, eta=eta, sc=sc: eta(model.with_u(v)) * sc, model.u(),
+                              len(PARAMETERS), base_eta * sc)
         except (RuntimeError, InputError):
             continue
         finally:
             ev.close()
-        eta0 = prob.predict(model)
-        Sa = prob.fingerprint(model, eta0, a)[:, 0]
-        Sb = prob.fingerprint(model, eta0, b)[:, 0]
-        J0 = _project_full(prob, model)
-        Saug = np.vstack([np.column_stack([Sa, Sb]), np.column_stack(cols)])
-        Jaug = np.vstack([J0, np.column_stack(Jn)])
+        Saug = np.vstack([S0, np.column_stack(cols)])
+        Jaug = np.vstack([J0, Jn])
         Q = _project(Jaug)
         St = Saug - Q @ (Q.T @ Saug)
         na, nb = np.linalg.norm(St, axis=0)
@@ -1127,15 +1118,16 @@ def _separating_experiment(prob, data, eids, model, a, b, noise):
     return best
 
 
-def _project_full(prob, model):
-    u = model.u()
-    e0 = prob.resid(model)
-    J = np.empty((e0.size, len(PARAMETERS)))
-    for i in range(len(PARAMETERS)):
+def _fd_jacobian(f, u, n, r0=None):
+    """Forward differences of f in the first n [0, 1] coordinates of u (step
+    1e-5, backward at the upper bound): (len(f(u)), n)."""
+    r0 = f(u) if r0 is None else r0
+    J = np.empty((r0.size, n))
+    for i in range(n):
+        h = 1e-5 if u[i] + 1e-5 <= 1.0 else -1e-5
         up = u.copy()
-        h = 1e-5 if up[i] + 1e-5 <= 1 else -1e-5
         up[i] += h
-        J[:, i] = -(prob.resid(model.with_u(up)) - e0) / h
+        J[:, i] = (f(up) - r0) / h
     return J
 
 
