@@ -236,7 +236,7 @@ def test_plate_and_tire_data_are_skipped_or_refused():
            "W1": [Curve("slip_ratio", np.array([0.1, 0.2]), "adhesion_coefficient",
                         np.array([0.2, 0.25]))]}
     only = MeasuredData([plate, tire], obs)
-    with pytest.raises(st.InputError, match="needs the emulator route, not built yet"):
+    with pytest.raises(st.InputError, match="needs the emulator route"):
         calibrate(only)
     mixed = MeasuredData(list(d.experiments.values()) + [plate, tire],
                          {**d.observations, **obs})

@@ -236,11 +236,19 @@ def drive(args) -> dict:
     return r.summary()
 
 
-def diagnose_command(folder, out, max_increment=2.5e-4):
-    """``snowtire diagnose FOLDER --out OUT``: print the verdict and the mechanism
-    table; write OUT/diagnosis.json and OUT/report.md."""
+def diagnose_command(folder, out, max_increment=2.5e-4, emulator=None, resolution_check=None,
+                     holdout=None):
+    """``snowtire diagnose FOLDER --out OUT [--emulator FILE]``: print the verdict
+    and the mechanism table; write OUT/diagnosis.json and OUT/report.md.  With
+    an emulator file (Emulator.save), plate/tire data go through the emulator
+    route; ``resolution_check`` is a second emulator file at another particle
+    resolution."""
     from .calibration.diagnosis import DiagnosisConfig, diagnose, write_diagnosis
-    d = diagnose(folder, DiagnosisConfig(max_increment=max_increment))
+    from .calibration.emulator import Emulator
+    em = None if emulator is None else Emulator.load(emulator)
+    check = None if resolution_check is None else Emulator.load(resolution_check)
+    d = diagnose(folder, DiagnosisConfig(max_increment=max_increment), emulator=em,
+                 resolution_check=check, holdout=holdout)
     paths = write_diagnosis(d, out)
     print(d.summary())
     print(f"written: {paths['json']}, {paths['report']}")
@@ -342,6 +350,16 @@ def _parser() -> _Parser:
     g.add_argument("--out", type=Path, default=Path("diagnosis"), help="output folder")
     g.add_argument("--max-increment", type=_positive("--max-increment"), default=2.5e-4,
                    help="longest strain step of a lab path (-; default 2.5e-4)")
+    g.add_argument("--emulator", type=Path, default=None,
+                   help="emulator JSON file (Emulator.save) for plate_sinkage/tire_traction "
+                        "data: the emulator route (docs/discrepancy.md)")
+    g.add_argument("--resolution-check", type=Path, default=None,
+                   help="a second emulator JSON file at another particle resolution: the "
+                        "numerical check before any mechanism is blamed")
+    g.add_argument("--holdout", default=None,
+                   choices=["load_N", "snow_depth_m", "inflation_Pa"],
+                   help="covariate whose levels are the held-out folds of the emulator "
+                        "route (default load_N, else snow_depth_m)")
     p.commands = {"demo": d, "rig": r, "drive": _drive_parser(sub), "diagnose": g}
     return p
 
@@ -367,6 +385,13 @@ def parse_args(argv):
         raise _OptionError(p.commands["diagnose"],
                            f"folder {str(args.folder)!r} is not a folder (it must hold "
                            "experiments.csv and observations.csv)")
+    if args.cmd == "diagnose":
+        for opt in ("emulator", "resolution_check"):
+            f = getattr(args, opt)
+            if f is not None and not f.is_file():
+                raise _OptionError(p.commands["diagnose"],
+                                   f"--{opt.replace('_', '-')} {str(f)!r} is not a file (it "
+                                   f"must be an emulator JSON written by Emulator.save)")
     if args.cmd == "drive":
         try:
             _check_drive(args)
@@ -407,7 +432,8 @@ def main(argv=None) -> int:
         if cmd == "drive":
             drive(args)
         elif cmd == "diagnose":
-            diagnose_command(args.folder, args.out, args.max_increment)
+            diagnose_command(args.folder, args.out, args.max_increment, args.emulator,
+                             args.resolution_check, args.holdout)
         elif cmd == "rig":
             rig(args.out, args.resolution, args.pressure, args.deflection, args.speed, args.road)
         else:

@@ -183,7 +183,7 @@ CASES = [
     Case("calibrate-data-string", F + "calibrate", lambda: calibrate("data"),
          ("data", "'data'")),
     Case("calibrate-plate-only", F + "calibrate", lambda: calibrate(_plate_only()),
-         ("plate_sinkage/tire_traction calibration needs the emulator route, not built yet",)),
+         ("plate_sinkage/tire_traction calibration needs the emulator route",)),
     Case("calibrate-fixed-unknown-name", F + "calibrate",
          lambda: calibrate(_data(), fixed={"E": 1e7}), ("fixed", "'E'")),
     Case("calibrate-fixed-out-of-range", F + "calibrate",

@@ -45,8 +45,10 @@ def _plots(diag, out) -> dict:
     fig.savefig(paths["curves"], dpi=110)
     plt.close(fig)
     # whitened baseline residual (mean per experiment) against covariates
-    covs = ["confining_pressure_Pa", "normal_stress_Pa", "strain_rate_1_s", "density_kg_m3",
-            "temperature_C"]
+    covs = [c for c in ("confining_pressure_Pa", "normal_stress_Pa", "strain_rate_1_s",
+                        "density_kg_m3", "temperature_C", "load_N", "snow_depth_m",
+                        "inflation_Pa", "plate_width_m")
+            if any(c in v for v in diag.covariates.values())]
     fig, axes = plt.subplots(1, len(covs), figsize=(4 * len(covs), 3.2), squeeze=False)
     for ax, cv in zip(axes[0], covs):
         xs, ys = [], []
@@ -82,7 +84,8 @@ def write_report(diag, out) -> dict:
         L.append(f"The data cannot tell **{a['mechanisms'][0]}** from **{a['mechanisms'][1]}** "
                  f"(fingerprint cosine {a['cosine']:.3f}). The experiment that would separate "
                  f"them: {a['separating_experiment']['description']}.")
-    L += ["", f"{d['info']['n_experiments']} lab experiments, {d['info']['n_points']} points; "
+    route = "emulated plate/tire" if d["info"].get("route") == "emulator" else "lab"
+    L += ["", f"{d['info']['n_experiments']} {route} experiments, {d['info']['n_points']} points; "
           f"{d['info']['evaluations']} model evaluations in {d['info']['seconds']:.1f} s.", ""]
     g = diag.gof
     L += ["## Goodness of fit", "",
@@ -121,8 +124,20 @@ def write_report(diag, out) -> dict:
             L.append(f"- {m}: " + ", ".join(f"{k} {v:.3g}" for k, v in ps.items()))
     L += ["", "## Noise model", ""]
     for t, v in diag.noise.items():
-        L.append(f"- {t}: point factor {v['point_factor']:.3f}, offset {v['offset']:.4f} of the "
-                 f"curve scale, from {v['source']}")
+        if "description" in v:
+            L.append(f"- {t}: {v['description']}")
+        else:
+            L.append(f"- {t}: point factor {v['point_factor']:.3f}, offset {v['offset']:.4f} "
+                     f"of the curve scale, from {v['source']}")
+    num = diag.info.get("numerical")
+    if num:
+        L += ["", "## Numerical check (particle resolution)", "",
+              f"- second resolution {num['resolution']}: baseline shift RMS "
+              f"{num['shift_rms_over_noise']:.2f} noise sd",
+              f"- reduced chi-square {num['chi2_reduced_baseline']:.3f} at the emulator's "
+              f"resolution, {num['chi2_reduced_second_resolution']:.3f} refitted with the "
+              f"second resolution's shift: the resolution "
+              f"{'explains' if num['explains_misfit'] else 'does not explain'} the misfit"]
     for name, p in plots.items():
         L += ["", f"![{name}]({os.path.basename(p)})"]
     path = os.path.join(out, "report.md")

@@ -76,6 +76,8 @@ class DiagnosisConfig:
             MAX_INCREMENT, 2.5e-4).
         fdr, min_identifiability, gain_sigmas, effect_sigmas, ambiguity_cosine,
         gof_tolerance, max_causes: the decision thresholds (thresholds.py).
+        gof_min_p: the emulator route's significance condition on a lack of
+            fit (thresholds.GOF_MIN_P; the lab route does not use it).
         mechanisms: the catalogue entries screened (default: all seven).
         threads: worker threads for the model runs (None: CPU count).
     """
@@ -87,13 +89,14 @@ class DiagnosisConfig:
     effect_sigmas: float = T.EFFECT_SIGMAS
     ambiguity_cosine: float = T.AMBIGUITY_COSINE
     gof_tolerance: float = T.GOF_TOLERANCE
+    gof_min_p: float = T.GOF_MIN_P
     max_causes: int = T.MAX_CAUSES
     mechanisms: tuple = MECHANISM_NAMES
     threads: int | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "max_increment", positive("max_increment", self.max_increment))
-        for name in ("fdr", "min_identifiability", "ambiguity_cosine"):
+        for name in ("fdr", "min_identifiability", "ambiguity_cosine", "gof_min_p"):
             v = positive(name, getattr(self, name))
             if v >= 1.0:
                 raise InputError(f"{name} must lie in (0, 1), got {v!r}")
@@ -112,7 +115,7 @@ class DiagnosisConfig:
     def thresholds(self) -> dict:
         return {k: getattr(self, k) for k in ("fdr", "min_identifiability", "gain_sigmas",
                                               "effect_sigmas", "ambiguity_cosine",
-                                              "gof_tolerance", "max_causes")}
+                                              "gof_tolerance", "gof_min_p", "max_causes")}
 
 
 # ---------------------------------------------------------------------------
@@ -604,16 +607,25 @@ def _sort_curves(data: MeasuredData) -> MeasuredData:
     return MeasuredData(list(data.experiments.values()), obs)
 
 
-def diagnose(data, config: DiagnosisConfig | None = None, **overrides) -> Diagnosis:
-    """Diagnose where the calibrated baseline disagrees with lab data, and why.
+def diagnose(data, config: DiagnosisConfig | None = None, *, emulator=None,
+             resolution_check=None, holdout=None, **overrides) -> Diagnosis:
+    """Diagnose where the calibrated baseline disagrees with measured data, and why.
 
     Args:
         data: a measured-data folder (experiments.csv + observations.csv, see
             docs/measured_data.md) or a MeasuredData.  Lab tests (triaxial,
-            oedometer, direct shear) are used; plate_sinkage and tire_traction
-            need the emulator route (not built): skipped with a warning.
+            oedometer, direct shear) go through the material-point route;
+            plate_sinkage and tire_traction need an ``emulator`` (without one
+            they are skipped with a warning).
         config: DiagnosisConfig (thresholds default to thresholds.py); keyword
             overrides of its fields are accepted too.
+        emulator: an :class:`snowtire.calibration.emulator.Emulator` (or the
+            path of its JSON file) for plate/tire data: the emulator route,
+            :func:`snowtire.calibration.emulator.diagnose_emulated`.  Data that
+            mix lab and plate/tire tests are diagnosed one route at a time
+            (``data.select(test_types=...)``).
+        resolution_check, holdout: passed to diagnose_emulated (the second
+            particle resolution; the covariate of the held-out folds).
     Returns:
         Diagnosis (``.outcome``, ``.causes``, ``.to_dict()`` for diagnosis.json).
     """
@@ -635,13 +647,25 @@ def diagnose(data, config: DiagnosisConfig | None = None, **overrides) -> Diagno
            and data.observations.get(k)]
     other = [k for k, e in data.experiments.items() if e.test_type not in LAB_TESTS
              and data.observations.get(k)]
+    if emulator is not None:
+        from .emulator import Emulator, diagnose_emulated
+        if not isinstance(emulator, Emulator):
+            emulator = Emulator.load(path_like("emulator", emulator))
+        if lab:
+            raise InputError(f"diagnose: the data mix {len(lab)} lab and {len(other)} "
+                             f"plate/tire experiment(s); diagnose one route at a time: "
+                             f"data.select(test_types=[{emulator.test_type!r}]) with the "
+                             f"emulator, the lab tests without it")
+        return diagnose_emulated(data, emulator, resolution_check=resolution_check,
+                                 holdout=holdout, config=cfg)
     if not lab:
         raise InputError("diagnose: the data hold no lab experiment with observations "
-                         f"(plate_sinkage/tire_traction need the emulator route, not built; "
-                         f"got {len(other)} such)")
+                         f"(plate_sinkage/tire_traction need the emulator route: pass "
+                         f"emulator=; got {len(other)} such)")
     if other:
         warnings.warn(f"diagnose: {len(other)} plate_sinkage/tire_traction experiment(s) "
-                      f"skipped (emulator route not built): {other[:10]}", MeasuredDataWarning,
+                      f"skipped (they need the emulator route, emulator=): {other[:10]}",
+                      MeasuredDataWarning,
                       stacklevel=2)
     eids, dropped = _dedupe(data, _content_order(data, lab))
     if dropped:

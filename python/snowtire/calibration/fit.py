@@ -34,8 +34,10 @@ Uncertainty: the covariance s^2 (J^T J)^-1 of the weighted Jacobian at the
 optimum, mapped to the physical parameters; parameters the data do not
 constrain are flagged (:data:`UNCONSTRAINED_FRACTION`) instead of given an SE.
 
-Plate-sinkage and tire-traction data need the emulator route (not built yet):
-mixed with lab data they are skipped with a warning; alone they are refused.
+Plate-sinkage and tire-traction data need the emulator route
+(:mod:`snowtire.calibration.emulator`; ``calibrate(data, emulator=em)``): mixed
+with lab data they are skipped with a warning; alone, without an emulator, they
+are refused.
 """
 from __future__ import annotations
 
@@ -89,8 +91,9 @@ FAILED_RESIDUAL = 1.0e3
 #: step of the central-difference Jacobian in the [0, 1] coordinates
 JACOBIAN_STEP = 1.0e-5
 
-EMULATOR_MESSAGE = ("plate_sinkage/tire_traction calibration needs the emulator route, "
-                    "not built yet")
+EMULATOR_MESSAGE = ("plate_sinkage/tire_traction calibration needs the emulator route "
+                    "(snowtire.calibration.emulator.calibrate_emulated, or "
+                    "calibrate(data, emulator=...))")
 
 
 # ---------------------------------------------------------------------------
@@ -580,7 +583,7 @@ def _starts(starts, coords: _Coords, e_guess) -> list:
 
 def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: bool = False,
               max_increment: float = MAX_INCREMENT, replicate_rtol: float = 1e-9,
-              max_nfev: int = 400) -> CalibrationResult:
+              max_nfev: int = 400, emulator=None) -> CalibrationResult:
     """Fit the baseline Drucker-Prager parameters to the lab tests in ``data``.
 
     Args:
@@ -600,8 +603,16 @@ def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: b
         max_increment: longest engineering-strain step of a model path.
         replicate_rtol: relative tolerance on conditions for replicates.
         max_nfev: function-evaluation limit of each least-squares run.
+        emulator: an Emulator (snowtire.calibration.emulator) for plate/tire
+            data: the data's experiments of its test type are fitted through
+            it instead (calibrate_emulated; returns an EmulatedFit, with
+            ``fixed`` as its fixed_values).
     """
     from scipy.optimize import least_squares
+
+    if emulator is not None:
+        from .emulator import calibrate_emulated
+        return calibrate_emulated(data, emulator, fixed_values=fixed)
 
     lab = _lab_only(data, "calibrate")
     skipped = tuple(k for k in data.observations if k not in lab)

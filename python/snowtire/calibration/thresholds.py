@@ -31,6 +31,13 @@ AMBIGUITY_COSINE = 0.9
 #: of at most half the noise)
 GOF_TOLERANCE = 0.25
 
+#: the emulator route (plate/tire data: tens of points) adds a significance
+#: condition to the GOF: with nu dof the reduced chi-square scatters by
+#: sqrt(2 / nu) (0.27 at nu = 28) even for a perfect model, more than the
+#: tolerance, so a lack of fit is claimed there only when the chi-square test
+#: also rejects at this level
+GOF_MIN_P = 0.01
+
 #: at most this many mechanisms are accepted (forward selection rounds)
 MAX_CAUSES = 3
 
