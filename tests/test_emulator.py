@@ -173,17 +173,17 @@ def test_baseline_data_give_no_discrepancy_at_any_tuning(emulator, phi, mu_c, se
 
 
 def test_resolution_is_checked_as_a_numerical_cause_first(emulator):
-    data = measured(fine_bias=0.12, seed=6)       # the data follow the finer resolution
+    data = measured(fine_bias=0.3, seed=6)        # the data follow the finer resolution
 
     def fine(values, conditions):
         s = np.array([c["slip_ratio"] for c in conditions])
         load = np.array([c["load_N"] for c in conditions])
         mu = toy_mu(s, load, values["friction_angle"], values["contact_friction"],
-                    fine_bias=0.12)
+                    fine_bias=0.3)
         return mu, np.full(s.size, 0.002)
 
     plain = diagnose_emulated(data, emulator)
-    assert plain.gof["baseline_chi2_reduced"] > 1.25      # the coarse baseline misfits
+    assert plain.gof["baseline_p_value"] < 0.01        # the coarse baseline misfits
     checked = diagnose_emulated(data, emulator, resolution_check=fine)
     assert checked.outcome == "inconclusive" and checked.causes == []
     assert checked.info["numerical"]["explains_misfit"], checked.info["numerical"]
