@@ -264,19 +264,34 @@ def test_thin_snow_brings_tire_pavement_contact(drive_cache, drive):
     assert fzp.mean > base.mean and differs(fzp, base)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(reason="measured 2026-12-17: mu_L 0.207 +- 0.005 at c = 1.5 kPa against "
-                          "0.212 +- 0.001 at 4.5 kPa, not a significant change; see docs/drive.md",
-                   strict=False)
-def test_adhesion_responds_to_snow_cohesion_at_fixed_contact_friction(drive_cache, drive):
-    # a traction that were only mu_contact F_z would not move with the snow
+@pytest.fixture(scope="session")
+def cohesion_drives(drive_cache):
+    """The default drive at the two ends of the snow cohesion range, 0.5 and
+    6 kPa (VALIDATION.md C, Wong's Bekker rows B2)."""
     from dataclasses import replace
-
-    from snowtire.stats import differs
     snow = DriveConfig().material
-    strong = _run(DriveConfig(material=replace(snow, cohesion=3.0 * snow.cohesion)))
-    a, b = drive[1].steady["adhesion"], strong.steady["adhesion"]
-    print("mu_L at c = 1.5 / 4.5 kPa:", a, b)
+    return {c: _run(DriveConfig(material=replace(snow, cohesion=c))) for c in (500.0, 6000.0)}
+
+
+@pytest.mark.slow
+def test_sinkage_falls_with_snow_cohesion(cohesion_drives):
+    # a stronger snow carries the load on a shallower rut (bearing capacity)
+    from snowtire.stats import differs
+    weak, strong = (cohesion_drives[c].steady["sinkage"] for c in (500.0, 6000.0))
+    print("sinkage at c = 0.5 / 6 kPa:", weak, strong)
+    assert weak.mean > strong.mean and differs(weak, strong)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="measured 2026-12-17 over the whole range c = 0.5 -> 6 kPa: mu_L "
+                          "0.215 +- 0.017 -> 0.212 +- 0.001 (1.5 kPa: 0.194 +- 0.009), no "
+                          "significant change, while the sinkage falls 46.9 -> 42.5 mm; "
+                          "see docs/drive.md", strict=False)
+def test_adhesion_responds_to_snow_cohesion_at_fixed_contact_friction(cohesion_drives):
+    # a traction that were only mu_contact F_z would not move with the snow
+    from snowtire.stats import differs
+    a, b = (cohesion_drives[c].steady["adhesion"] for c in (500.0, 6000.0))
+    print("mu_L at c = 0.5 / 6 kPa:", a, b)
     assert differs(a, b)
 
 
