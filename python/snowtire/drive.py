@@ -185,6 +185,19 @@ class DriveConfig:
     def __post_init__(self):
         self.validate()
 
+    def __new__(cls, *args, **kwargs):
+        # an unknown field gets the package's InputError naming it and the
+        # fields, not the dataclass __init__'s bare TypeError
+        names = [f.name for f in fields(cls)]
+        for k in kwargs:
+            if k not in names:
+                raise InputError(f"DriveConfig got an unknown field {k!r} (= {kwargs[k]!r}); "
+                                 f"the fields are {names}")
+        if len(args) > len(names):
+            raise InputError(f"DriveConfig takes at most {len(names)} positional fields, got "
+                             f"{len(args)}")
+        return super().__new__(cls)
+
     @classmethod
     def paper(cls, **kw) -> DriveConfig:
         """The paper-scale set-up (SPEC.md section 4): default 600-12 mesh,

@@ -104,6 +104,8 @@ NAN = float("nan")
 
 CASES = [
     # ------------------------------------------------------- DriveConfig
+    Case("DriveConfig-unknown-field", D + "DriveConfig", lambda: DriveConfig(wheel_load=4535.0),
+         ("unknown field", "wheel_load", "4535.0")),
     Case("DriveConfig-load-str", D + "DriveConfig", lambda: DriveConfig(load="4535"),
          ("load", "'4535'")),
     Case("DriveConfig-load-negative", D + "DriveConfig", lambda: DriveConfig(load=-10.0),

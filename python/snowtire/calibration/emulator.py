@@ -62,9 +62,12 @@ from ..mechanisms import CATALOGUE
 from .data import CURVES, MeasuredData, load_measurements, replicate_noise
 from .fit import PARAMETERS
 
-__all__ = ["EmulatorInput", "Emulator", "EmulatedFit", "latin_hypercube", "run_design",
-           "tire_runner", "plate_runner", "calibrate_emulated", "diagnose_emulated",
-           "KINDS", "TUNED_EXTRA"]
+__all__ = ["EmulatorInput", "Emulator", "EmulatedFit", "RunTable", "latin_hypercube",
+           "run_design", "tire_runner", "plate_runner", "calibrate_emulated",
+           "diagnose_emulated", "magic_formula_data", "KINDS", "TUNED_EXTRA", "EXAMPLES"]
+
+#: stored example designs and runs shipped with the package (docs/discrepancy.md)
+EXAMPLES = Path(__file__).resolve().parent.parent / "data"
 
 #: input kinds: tuned parameters (re-tuned by every fit), candidate mechanism
 #: effect parameters (0 = off: the baseline), covariates (the data's conditions)
@@ -665,6 +668,157 @@ def run_design(runner, inputs, X, *, test_type: str, resolution=None, fixed=None
             progress(j + 1, X.shape[0])
     return Emulator(items, np.array(rows), outs, ses, test_type=test_type,
                     resolution=resolution, fixed=fixed, source=source)
+
+
+class RunTable:
+    """Simulator runs at one parameter set and a list of conditions: the second
+    resolution of a numerical check, stored so that a notebook or a test can
+    replay it without rerunning the drives.
+
+    Calling it as ``resolution_check(values, conditions)`` returns the stored
+    (mean, se) for each condition; it refuses parameter values other than the
+    stored ones (the runs would not apply) and conditions it does not hold.
+
+    Args:
+        values: {input name: value} the runs were made at.
+        conditions: list of {covariate: value}, one per run.
+        outputs: {y_name: (k,) means}; output_se: {y_name: (k,) SEs}.
+        y_name: the output the check compares (default: the only one, or
+            adhesion_coefficient).
+        resolution: {name: value} of the runs' numerical resolution.
+        rtol: relative tolerance on matching values and conditions.
+    """
+
+    def __init__(self, values, conditions, outputs, output_se, *, y_name=None,
+                 resolution=None, rtol: float = 1e-6):
+        if not isinstance(values, dict) or not values:
+            raise InputError(f"values must be a non-empty dict {{input: value}}, got "
+                             f"{_show(values)}")
+        self.values = {k: float(finite_array(f"values[{k!r}]", [v])[0]) for k, v in
+                       values.items()}
+        if not isinstance(conditions, (list, tuple)) or not conditions or \
+                not all(isinstance(c, dict) for c in conditions):
+            raise InputError(f"conditions must be a non-empty list of {{covariate: value}}, "
+                             f"got {_show(conditions)}")
+        self.conditions = [{k: float(v) for k, v in c.items()} for c in conditions]
+        k = len(self.conditions)
+        if not isinstance(outputs, dict) or not outputs:
+            raise InputError(f"outputs must be a non-empty dict {{y_name: array}}, got "
+                             f"{_show(outputs)}")
+        self.outputs = {n: finite_array(f"outputs[{n!r}]", v, shape=(k,))
+                        for n, v in outputs.items()}
+        self.output_se = {n: finite_array(f"output_se[{n!r}]", (output_se or {}).get(
+            n, np.zeros(k)), shape=(k,)) for n in self.outputs}
+        if y_name is None:
+            y_name = next(iter(self.outputs)) if len(self.outputs) == 1 else \
+                "adhesion_coefficient"
+        if y_name not in self.outputs:
+            raise InputError(f"y_name must be one of {list(self.outputs)}, got {_show(y_name)}")
+        self.y_name = y_name
+        self.resolution = dict(resolution or {})
+        self.rtol = float(rtol)
+
+    @classmethod
+    def run(cls, runner, values: dict, conditions, **kw) -> RunTable:
+        """Make the table: ``runner(dict(values, **condition))`` for each condition."""
+        if not callable(runner):
+            raise InputError(f"runner must be callable, got {_show(runner)}")
+        outs, ses = {}, {}
+        for c in conditions:
+            o, s = runner(dict(values, **c))
+            for n in o:
+                outs.setdefault(n, []).append(float(o[n]))
+                ses.setdefault(n, []).append(float(s[n]))
+        return cls(values, list(conditions), outs, ses, **kw)
+
+    def _close(self, a, b):
+        return abs(a - b) <= self.rtol * max(abs(a), abs(b), 1e-300)
+
+    def __call__(self, values: dict, conditions):
+        for k, v in self.values.items():
+            if k in values and not self._close(float(values[k]), v):
+                raise InputError(f"the stored runs were made at {k} = {v!r}, not "
+                                 f"{float(values[k])!r}: rerun them at the new fit")
+        mean, se = [], []
+        ys, ss = self.outputs[self.y_name], self.output_se[self.y_name]
+        for c in conditions:
+            for j, stored in enumerate(self.conditions):
+                if all(n in c and self._close(float(c[n]), v) for n, v in stored.items()):
+                    mean.append(ys[j])
+                    se.append(ss[j])
+                    break
+            else:
+                raise InputError(f"no stored run at the condition {c}")
+        return np.array(mean), np.array(se)
+
+    def to_dict(self) -> dict:
+        return {"values": self.values, "conditions": self.conditions,
+                "outputs": {k: v.tolist() for k, v in self.outputs.items()},
+                "output_se": {k: v.tolist() for k, v in self.output_se.items()},
+                "y_name": self.y_name, "resolution": self.resolution, "rtol": self.rtol}
+
+    def save(self, path) -> Path:
+        """Write the table as JSON."""
+        p = Path(path_like("path", path))
+        p.write_text(json.dumps(self.to_dict(), indent=1))
+        return p
+
+    @classmethod
+    def load(cls, path) -> RunTable:
+        """Read a table written by :meth:`save`."""
+        p = Path(path_like("path", path))
+        try:
+            d = json.loads(p.read_text())
+            return cls(d["values"], d["conditions"], d["outputs"], d.get("output_se"),
+                       y_name=d.get("y_name"), resolution=d.get("resolution"),
+                       rtol=d.get("rtol", 1e-6))
+        except (OSError, ValueError) as e:
+            raise InputError(f"run table {str(p)!r} cannot be read as JSON: {e}") from None
+        except (KeyError, TypeError) as e:
+            raise InputError(f"run table {str(p)!r}: malformed ({e!r})") from None
+
+
+def magic_formula_data(loads=(3600.0, 4535.0, 5400.0), slips=(0.05, 0.1, 0.15, 0.2, 0.3),
+                       sigma: float = 0.01, replicates: int = 2, seed: int = 0,
+                       fixed=None) -> MeasuredData:
+    """The theoretical snow curve of VALIDATION.md B4 (Magic Formula, D = 0.3:
+    :func:`snowtire.adhesion.theoretical_curves`, at the driving slip) as a
+    "measured" mu-slip data set,
+    the comparison of the paper's Fig. 13, with Gaussian noise.
+
+    Args:
+        loads: wheel loads (N), one set of experiments each (the curve itself
+            does not depend on the load: the held-out fold tests that).
+        slips: driving slip ratios S_R (-).
+        sigma: noise sd per point (-; 0.01: the scatter of field mu measurements
+            is about 0.01-0.02, an engineering choice), written as y_sigma.
+        replicates: experiments per load.
+        seed: random seed.
+        fixed: tire_traction conditions besides the load (default: the
+            paper's 0.25 MPa, 8.33 m/s, 37.5 mm, radial tread; 350 kg/m^3).
+    Returns:
+        MeasuredData of tire_traction experiments, adhesion_coefficient vs slip_ratio.
+    """
+    from ..adhesion import theoretical_curves
+    from .data import Curve, Experiment
+    s = finite_array("slips", slips, shape=(None,))
+    sig = float(finite_array("sigma", [sigma])[0])
+    if not sig > 0:
+        raise InputError(f"sigma must be > 0, got {sigma!r}")
+    n_rep = integer("replicates", replicates, minimum=1)
+    rng = np.random.default_rng(integer("seed", seed, minimum=0))
+    cond = {"inflation_Pa": 0.25e6, "speed_m_s": 8.33, "snow_depth_m": 0.0375,
+            "tread": "radial", **(fixed or {})}
+    rho = float(cond.pop("density_kg_m3", 350.0))
+    mu = theoretical_curves(s, "driving")["magic_formula"]     # B4 at the driving slip
+    exps, obs = [], {}
+    for load in finite_array("loads", loads, shape=(None,)):
+        for r in range(n_rep):
+            eid = f"mf-{int(round(load))}N-{r}"
+            exps.append(Experiment(eid, "tire_traction", rho, dict(cond, load_N=float(load))))
+            obs[eid] = [Curve("slip_ratio", s, "adhesion_coefficient",
+                              mu + rng.normal(0.0, sig, s.size), np.full(s.size, sig))]
+    return MeasuredData(exps, obs)
 
 
 # ---------------------------------------------------------------------------
