@@ -307,3 +307,26 @@ def test_plate_curves_are_emulated_and_calibrated():
     fit = calibrate_emulated(data, em, fixed_values={"friction_angle": 22.0})
     se = fit.standard_errors["cohesion"]
     assert se is not None and abs(fit.parameters["cohesion"] - 2500.0) < 3 * se + 75.0, fit
+
+
+def test_stored_second_resolution_runs_replay_and_refuse_other_parameters(emulator, tmp_path):
+    from snowtire.calibration.emulator import RunTable
+    conditions = [{"slip_ratio": s, "load_N": w} for w in LOADS for s in SLIPS]
+
+    def one_run(v):
+        mu = toy_mu(v["slip_ratio"], v["load_N"], v["friction_angle"], v["contact_friction"])
+        return {"adhesion_coefficient": float(mu)}, {"adhesion_coefficient": 0.002}
+
+    table = RunTable.run(one_run, {"friction_angle": 24.0, "contact_friction": 0.3},
+                         conditions, resolution={"spacing_m": 0.0075})
+    again = RunTable.load(table.save(tmp_path / "runs.json"))
+    mean, se = again({"friction_angle": 24.0, "contact_friction": 0.3}, conditions[::-1])
+    want = toy_mu(np.array([c["slip_ratio"] for c in conditions[::-1]]),
+                  np.array([c["load_N"] for c in conditions[::-1]]), 24.0, 0.3)
+    np.testing.assert_allclose(mean, want, rtol=1e-12)
+    assert again.resolution == {"spacing_m": 0.0075}
+    with pytest.raises(InputError, match="friction_angle = 24.0"):
+        again({"friction_angle": 25.0, "contact_friction": 0.3}, conditions)
+    with pytest.raises(InputError, match="no stored run"):
+        again({"friction_angle": 24.0, "contact_friction": 0.3}, [{"slip_ratio": 0.33,
+                                                                   "load_N": 4535.0}])
