@@ -330,3 +330,15 @@ def test_stored_second_resolution_runs_replay_and_refuse_other_parameters(emulat
     with pytest.raises(InputError, match="no stored run"):
         again({"friction_angle": 24.0, "contact_friction": 0.3}, [{"slip_ratio": 0.33,
                                                                    "load_N": 4535.0}])
+
+
+@pytest.mark.slow
+def test_plate_runner_reads_a_real_sph_plate_run():
+    """One real SPH plate run through the runner (about a minute): a whole
+    curve per run, positive pressures, and a lattice-ripple SE well below them."""
+    from snowtire.calibration.emulator import plate_runner
+    z = np.array([0.01, 0.02, 0.03])
+    run = plate_runner(z, bed=(0.2, 0.2, 0.1), spacing=0.0125, plate_width=0.1)
+    out, se = run({"friction_angle": 22.0, "cohesion": 1500.0})
+    p, s = out["pressure_Pa"], se["pressure_Pa"]
+    assert p.shape == z.shape and np.all(p > 0) and np.all(s < 0.2 * p), (p, s)

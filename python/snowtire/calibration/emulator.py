@@ -613,9 +613,17 @@ def plate_runner(sinkages, shapes=None, **plate_kwargs):
             kw["plate_width"] = float(values["plate_width_m"])
         kw.setdefault("max_sinkage", float(z.max()) * 1.02)
         r = plate_sinkage(material, **kw)
-        # the pressure is read over a window of one spacing (its lattice ripple)
+        # the pressure is read over a window of one spacing, the length of its
+        # lattice ripple; the ripple's sd within the window is the run's SE (a
+        # conservative one: the records in a window are correlated)
         p = r.pressure_at(z)
-        return {"pressure_Pa": p}, {"pressure_Pa": np.zeros_like(p)}
+        if not np.isfinite(p).all():
+            k = int(np.argmax(~np.isfinite(p)))
+            raise InputError(f"plate_runner: the run recorded no pressure near sinkage "
+                             f"{float(z[k])!r} m (it reached {float(r.sinkage.max())!r} m)")
+        se = np.array([float(np.std(r.pressure[np.abs(r.sinkage - zi) <= 0.5 * r.spacing]))
+                       for zi in z])
+        return {"pressure_Pa": p}, {"pressure_Pa": se}
 
     run.sinkages = z
     return run
