@@ -342,3 +342,14 @@ def test_plate_runner_reads_a_real_sph_plate_run():
     out, se = run({"friction_angle": 22.0, "cohesion": 1500.0})
     p, s = out["pressure_Pa"], se["pressure_Pa"]
     assert p.shape == z.shape and np.all(p > 0) and np.all(s < 0.2 * p), (p, s)
+
+
+def test_a_vague_emulator_gives_inconclusive_not_no_discrepancy():
+    """Eight runs over five inputs: the emulator's sd exceeds the data's noise,
+    every tuning looks consistent, and the diagnosis must not call that a pass."""
+    X = latin_hypercube(INPUTS, 8, seed=3, baseline_fraction=1 / 3)
+    vague = run_design(toy_runner, INPUTS, X, test_type="tire_traction",
+                       fixed={"inflation_Pa": 0.25e6})
+    d = diagnose_emulated(measured(seed=2), vague)
+    assert d.info["emulator_sd_over_noise"] > 2.0
+    assert d.outcome == "inconclusive" and d.info["emulator_limited"], d.summary()

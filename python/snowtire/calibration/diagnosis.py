@@ -78,6 +78,8 @@ class DiagnosisConfig:
         gof_tolerance, max_causes: the decision thresholds (thresholds.py).
         gof_min_p: the emulator route's significance condition on a lack of
             fit (thresholds.GOF_MIN_P; the lab route does not use it).
+        emulator_sd_ratio: the emulator route's largest emulator sd relative to
+            the measurement sd for a "no discrepancy" (thresholds.EMULATOR_SD_RATIO).
         mechanisms: the catalogue entries screened (default: all seven).
         threads: worker threads for the model runs (None: CPU count).
     """
@@ -90,6 +92,7 @@ class DiagnosisConfig:
     ambiguity_cosine: float = T.AMBIGUITY_COSINE
     gof_tolerance: float = T.GOF_TOLERANCE
     gof_min_p: float = T.GOF_MIN_P
+    emulator_sd_ratio: float = T.EMULATOR_SD_RATIO
     max_causes: int = T.MAX_CAUSES
     mechanisms: tuple = MECHANISM_NAMES
     threads: int | None = None
@@ -101,7 +104,7 @@ class DiagnosisConfig:
             if v >= 1.0:
                 raise InputError(f"{name} must lie in (0, 1), got {v!r}")
             object.__setattr__(self, name, v)
-        for name in ("gain_sigmas", "effect_sigmas", "gof_tolerance"):
+        for name in ("gain_sigmas", "effect_sigmas", "gof_tolerance", "emulator_sd_ratio"):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         object.__setattr__(self, "max_causes", integer("max_causes", self.max_causes, 1, 7))
         mech = tuple(self.mechanisms)
@@ -115,7 +118,8 @@ class DiagnosisConfig:
     def thresholds(self) -> dict:
         return {k: getattr(self, k) for k in ("fdr", "min_identifiability", "gain_sigmas",
                                               "effect_sigmas", "ambiguity_cosine",
-                                              "gof_tolerance", "gof_min_p", "max_causes")}
+                                              "gof_tolerance", "gof_min_p", "emulator_sd_ratio",
+                                              "max_causes")}
 
 
 # ---------------------------------------------------------------------------

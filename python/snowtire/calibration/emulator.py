@@ -1208,8 +1208,9 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
     4. Outcome: ``discrepancy`` (accepted causes, best gain first),
        ``ambiguous`` (two accepted whose fingerprints have a cosine above the
        threshold and whose gains do not differ significantly),
-       ``no_discrepancy`` (none accepted and chi^2_nu <= 1 + tolerance), else
-       ``inconclusive``.
+       ``no_discrepancy`` (none accepted, chi^2_nu <= 1 + tolerance or not
+       significant, and the emulator sd at the data at most emulator_sd_ratio x
+       the noise), else ``inconclusive``.
 
     Args:
         data: measured-data folder or MeasuredData (experiments of the
@@ -1345,13 +1346,16 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
                                             f"design holds fixed) where the two fingerprints "
                                             f"differ"}}
     gof_ok = noise_known and _gof_ok(base.chi2_reduced, n - len(tuned), cfg)
+    _, sd_at_data = prob.predict(dict(base.parameters, **zero))
+    sd_ratio = float(np.sqrt(np.mean(sd_at_data ** 2) / np.mean(prob.sigma_fixed ** 2)))
+    emulator_limited = sd_ratio > cfg.emulator_sd_ratio
     if numerical is not None and numerical["explains_misfit"]:
         outcome, causes = "inconclusive", []
     elif ambiguous:
         outcome, causes = "ambiguous", []
     elif accepted:
         outcome, causes = "discrepancy", accepted[:cfg.max_causes]
-    elif gof_ok:
+    elif gof_ok and not emulator_limited:
         outcome, causes = "no_discrepancy", []
     else:
         outcome, causes = "inconclusive", []
@@ -1410,6 +1414,7 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
               "n_experiments": len(pts.eids), "emulator": repr(em),
               "emulator_resolution": em.resolution, "emulator_fixed": em.fixed,
               "emulator_validation": em.validation(), "numerical": numerical,
+              "emulator_sd_over_noise": sd_ratio, "emulator_limited": emulator_limited,
               "residual_rms_baseline": float(np.sqrt(np.mean(base.residuals ** 2))),
               "residual_rms_final": float(np.sqrt(np.mean(ext_resid ** 2))),
               "evaluations": prob.evaluations, "seconds": time.perf_counter() - t0,

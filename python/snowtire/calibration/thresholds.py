@@ -38,6 +38,14 @@ GOF_TOLERANCE = 0.25
 #: also rejects at this level
 GOF_MIN_P = 0.01
 
+#: the emulator route: "no discrepancy" also needs RMS emulator sd / RMS
+#: measurement sd at the data at most this.  A vaguer emulator makes every
+#: model look consistent, and the outcome is then "inconclusive".  2: the
+#: test then still resolves a lack of fit of sqrt(1 + 2^2) = 2.2 noise sd;
+#: the tests' 70-run stand-in emulator sits at 0.8-1.1, a 10-run drive
+#: design at about 3
+EMULATOR_SD_RATIO = 2.0
+
 #: at most this many mechanisms are accepted (forward selection rounds)
 MAX_CAUSES = 3
 
