@@ -777,13 +777,16 @@ class RunTable:
         p = Path(path_like("path", path))
         try:
             d = json.loads(p.read_text())
-            return cls(d["values"], d["conditions"], d["outputs"], d.get("output_se"),
-                       y_name=d.get("y_name"), resolution=d.get("resolution"),
-                       rtol=d.get("rtol", 1e-6))
         except (OSError, ValueError) as e:
             raise InputError(f"run table {str(p)!r} cannot be read as JSON: {e}") from None
-        except (KeyError, TypeError) as e:
-            raise InputError(f"run table {str(p)!r}: malformed ({e!r})") from None
+        if not isinstance(d, dict):
+            raise InputError(f"run table {str(p)!r} must hold a JSON object, got {_show(d)}")
+        try:
+            args = (d["values"], d["conditions"], d["outputs"], d.get("output_se"))
+        except KeyError as e:
+            raise InputError(f"run table {str(p)!r}: missing field {e.args[0]!r}") from None
+        return cls(*args, y_name=d.get("y_name"), resolution=d.get("resolution"),
+                   rtol=d.get("rtol", 1e-6))
 
 
 def magic_formula_data(loads=(3600.0, 4535.0, 5400.0), slips=(0.05, 0.1, 0.15, 0.2, 0.3),
