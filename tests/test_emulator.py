@@ -146,6 +146,9 @@ def test_hidden_interlocking_is_found_and_gains_on_a_held_out_load(emulator):
     assert s["gain"] > 2.0 * s["gain_se"] and s["identifiability"] > 0.05
     assert d.heldout["folds"] == "load_N"
     assert abs(s["parameters"]["interlocking.peak_friction_increase_deg"] - 6.0) < 2.0
+    # the re-tuned baseline leaves a load trend (light loads above it), as the
+    # hidden effect acts most at light loads
+    assert d.baseline["residual_trends"]["load_N"]["adhesion_coefficient"]["slope_z"] < -3.0
     # a converged resolution does not explain a physical misfit away
     assert not d.info["numerical"]["explains_misfit"]
 

@@ -1392,10 +1392,21 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
                 "extended": ext_pred[sel] if causes else None}
             residuals.setdefault(eid, {})[yn] = base.residuals[sel]
     nu_b = n - len(tuned)
+    # the baseline's whitened residuals against every covariate (points, OLS):
+    # a slope z-score above 3 is a trend the noise does not explain
+    trends = {}
+    for cname, col in pts.cov.items():
+        for yn in sorted(set(pts.y_name.tolist())):
+            sel = pts.y_name == yn
+            if sel.sum() >= 4 and np.ptp(col[sel]) > 0:
+                res = ss.linregress(col[sel], base.residuals[sel])
+                z = res.slope / res.stderr if res.stderr > 0 else 0.0
+                trends.setdefault(cname, {})[yn] = {"slope_z": float(z), "n": int(sel.sum())}
     return Diagnosis(
         outcome=outcome, causes=list(causes),
         baseline={"parameters": base.parameters, "standard_errors": base.standard_errors,
-                  "correlation": base.correlation, "units": units, "mechanisms": {}},
+                  "correlation": base.correlation, "units": units, "mechanisms": {},
+                  "residual_trends": trends},
         extended={"parameters": ext_params, "units": units,
                   "mechanisms": {c: stats[c]["parameters"] for c in causes}},
         heldout={"baseline_error": float(np.nansum(err_b)), "extended_error":
