@@ -35,7 +35,7 @@ from snowtire.calibration.emulator import (  # noqa: E402
 #: the notebook's data set (keep in step with notebooks/tire_interlocking.ipynb)
 LOADS = (3600.0, 4535.0, 5400.0)
 SLIPS = (0.05, 0.15, 0.3)
-SIGMA = 0.01
+SIGMA = 0.02
 SEED = 13
 FINE_SPACING = 0.01
 

@@ -801,8 +801,9 @@ def magic_formula_data(loads=(3600.0, 4535.0, 5400.0), slips=(0.05, 0.1, 0.15, 0
         loads: wheel loads (N), one set of experiments each (the curve itself
             does not depend on the load: the held-out fold tests that).
         slips: driving slip ratios S_R (-).
-        sigma: noise sd per point (-; 0.01: the scatter of field mu measurements
-            is about 0.01-0.02, an engineering choice), written as y_sigma.
+        sigma: noise sd per point (-), written as y_sigma.  The run-to-run
+            scatter of field traction tests on snow is a few hundredths of mu;
+            the notebook uses 0.02 (an engineering choice).
         replicates: experiments per load.
         seed: random seed.
         fixed: tire_traction conditions besides the load (default: the
