@@ -28,6 +28,7 @@ from snowtire.calibration.emulator import (  # noqa: E402
     Emulator,
     RunTable,
     calibrate_emulated,
+    diagnose_emulated,
     magic_formula_data,
     tire_runner,
 )
@@ -63,6 +64,9 @@ def main(argv=None):
     out = Path(a.out) / "tire_resolution_check_10mm.json"
     table.save(out)
     print("wrote", out, "in", time.perf_counter() - t0, "s", table.to_dict(), flush=True)
+    d = diagnose_emulated(story_data(), em, resolution_check=table)
+    print(d.summary())
+    print(d.to_dict()["info"]["numerical"], d.to_dict()["mechanisms"])
 
 
 if __name__ == "__main__":
