@@ -129,6 +129,11 @@ def write_report(diag, out) -> dict:
         else:
             L.append(f"- {t}: point factor {v['point_factor']:.3f}, offset {v['offset']:.4f} "
                      f"of the curve scale, from {v['source']}")
+    edge = diag.info.get("baseline_at_design_edge")
+    if edge:
+        L += ["", f"**The re-tuned baseline sits at the edge of the emulator's design** for "
+              f"{', '.join(edge)}: the best baseline may lie outside the design, so extend it "
+              f"before reading a misfit as the model's."]
     num = diag.info.get("numerical")
     if num:
         L += ["", "## Numerical check (particle resolution)", "",

@@ -531,6 +531,18 @@ class Diagnosis:
                          f"{self.ambiguous['separating_experiment']['description']}")
         lines.append(f"chi2_reduced baseline {self.gof['baseline_chi2_reduced']:.3f}, final "
                      f"{self.gof['chi2_reduced']:.3f}")
+        num = self.info.get("numerical")
+        if num:
+            lines.append(f"resolution check {num['resolution']}: chi2_reduced "
+                         f"{num['chi2_reduced_second_resolution']:.3f} with its shift; it "
+                         f"{'explains' if num['explains_misfit'] else 'does not explain'} "
+                         f"the misfit")
+        if self.info.get("emulator_limited"):
+            lines.append(f"emulator-limited: its sd is {self.info['emulator_sd_over_noise']:.2f}"
+                         f" x the noise at the data (add runs)")
+        if self.info.get("baseline_at_design_edge"):
+            lines.append(f"re-tuned baseline at the design's edge: "
+                         f"{', '.join(self.info['baseline_at_design_edge'])} (extend the design)")
         lines.append(f"{'mechanism':20s} {'z':>8s} {'q':>8s} {'iota':>6s} {'gain':>8s} verdict")
         for m, s in self.mechanisms.items():
             gain = s.get("gain")

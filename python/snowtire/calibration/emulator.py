@@ -1350,6 +1350,11 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
                                             f"design holds fixed) where the two fingerprints "
                                             f"differ"}}
     gof_ok = noise_known and _gof_ok(base.chi2_reduced, n - len(tuned), cfg)
+    # a tuned input the fit pins at the edge of the design: the best baseline
+    # may lie outside it, so a misfit there may be the design's, not the model's
+    at_edge = [i.name for i in em.of_kind("parameter")
+               if min(base.parameters[i.name] - i.low, i.high - base.parameters[i.name])
+               <= 0.02 * (i.high - i.low)]
     _, sd_at_data = prob.predict(dict(base.parameters, **zero))
     sd_ratio = float(np.sqrt(np.mean(sd_at_data ** 2) / np.mean(prob.sigma_fixed ** 2)))
     emulator_limited = sd_ratio > cfg.emulator_sd_ratio
@@ -1430,6 +1435,7 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
               "emulator_resolution": em.resolution, "emulator_fixed": em.fixed,
               "emulator_validation": em.validation(), "numerical": numerical,
               "emulator_sd_over_noise": sd_ratio, "emulator_limited": emulator_limited,
+              "baseline_at_design_edge": at_edge,
               "residual_rms_baseline": float(np.sqrt(np.mean(base.residuals ** 2))),
               "residual_rms_final": float(np.sqrt(np.mean(ext_resid ** 2))),
               "evaluations": prob.evaluations, "seconds": time.perf_counter() - t0,
