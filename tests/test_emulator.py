@@ -356,3 +356,19 @@ def test_a_vague_emulator_gives_inconclusive_not_no_discrepancy():
     d = diagnose_emulated(measured(seed=2), vague)
     assert d.info["emulator_sd_over_noise"] > 2.0
     assert d.outcome == "inconclusive" and d.info["emulator_limited"], d.summary()
+
+
+# --------------------------------------- the stored drive design of the notebook
+def test_stored_drive_design_has_an_honest_emulator():
+    """The 30 reduced drives behind notebooks/tire_interlocking.ipynb (made by
+    notebooks/data/make_tire_design.py): the emulator's leave-one-run-out sd
+    covers the held-out drives about as often as it claims, and the second
+    resolution's runs were made at a finer spacing than the design's."""
+    from snowtire.calibration.emulator import EXAMPLES, RunTable
+    em = Emulator.load(EXAMPLES / "tire_design_12.5mm.json")
+    assert em.X.shape == (30, 5) and em.resolution["spacing_m"] == 0.0125
+    assert (em.X[:, 2] == 0.0).sum() == 10                 # a third on the baseline face
+    v = em.validation()["adhesion_coefficient"]
+    assert v["coverage_2sd"] >= 0.8 and v["rms_error"] < 0.5 * v["output_sd"], v
+    check = RunTable.load(EXAMPLES / "tire_resolution_check_10mm.json")
+    assert check.resolution["spacing_m"] < em.resolution["spacing_m"]
