@@ -337,7 +337,7 @@ def test_stored_second_resolution_runs_replay_and_refuse_other_parameters(emulat
 
 @pytest.mark.slow
 def test_plate_runner_reads_a_real_sph_plate_run():
-    """One real SPH plate run through the runner (about a minute): a whole
+    """One real SPH plate run through the runner (9 s on 2 cores): a whole
     curve per run, positive pressures, and a lattice-ripple SE well below them."""
     from snowtire.calibration.emulator import plate_runner
     z = np.array([0.01, 0.02, 0.03])
