@@ -159,6 +159,24 @@ class EmulatorInput:
         return self.low + u * (self.high - self.low)
 
 
+def _write_json(path, doc: dict) -> Path:
+    p = Path(path_like("path", path))
+    p.write_text(json.dumps(doc, indent=1))
+    return p
+
+
+def _read_json(path, what: str) -> dict:
+    """The JSON object in `path`; InputError naming `what` and the file otherwise."""
+    p = Path(path_like("path", path))
+    try:
+        d = json.loads(p.read_text())
+    except (OSError, ValueError) as e:
+        raise InputError(f"{what} {str(p)!r} cannot be read as JSON: {e}") from None
+    if not isinstance(d, dict):
+        raise InputError(f"{what} {str(p)!r} must hold a JSON object, got {_show(d)}")
+    return d
+
+
 def _inputs(inputs) -> tuple:
     if isinstance(inputs, EmulatorInput):
         inputs = [inputs]
@@ -297,11 +315,10 @@ class Emulator:
         # the process's own sd is often optimistic between sparse runs; it is
         # scaled so that the leave-one-out standardised errors have unit RMS
         # (never scaled down), as in Bastos & O'Hagan (2009)'s diagnostics
+        self._loo = {yn: self._leave_one_out(yn) for yn in self.outputs}
         self.sd_scale = {}
-        for yn in self.outputs:
-            self.sd_scale[yn] = 1.0
-            m, s, y, se = self.leave_one_out(yn)
-            z = (y - m) / np.sqrt(s ** 2 + se ** 2)
+        for yn, (m, s) in self._loo.items():
+            z = (self.outputs[yn] - m) / np.sqrt(s ** 2 + self.output_se[yn] ** 2)
             self.sd_scale[yn] = max(1.0, float(np.sqrt(np.mean(z ** 2))))
 
     # -- names
@@ -412,10 +429,16 @@ class Emulator:
             (y - mean) / sqrt(sd^2 + se^2) should look like N(0, 1) when the
             emulator's uncertainty is honest.
         """
-        from sklearn.gaussian_process import GaussianProcessRegressor
         yn = self._output(y_name)
+        mean, sd = self._loo[yn]
+        return (mean.copy(), sd * self.sd_scale[yn], self.outputs[yn].copy(),
+                self.output_se[yn].copy())
+
+    def _leave_one_out(self, yn: str):
+        """Unscaled leave-one-out (mean, sd), computed once at construction."""
+        from sklearn.gaussian_process import GaussianProcessRegressor
         gp = self._gp[yn]
-        U, y, se = self._unit(self.X), self.outputs[yn], self.output_se[yn]
+        U, y = self._unit(self.X), self.outputs[yn]
         alpha = np.asarray(gp.alpha)
         mean, sd = np.empty(y.size), np.empty(y.size)
         for j in range(y.size):
@@ -427,7 +450,7 @@ class Emulator:
             g.fit(U[keep], y[keep] - B[keep] @ trend)
             m, s = g.predict(U[j:j + 1], return_std=True)
             mean[j], sd[j] = m[0] + B[j] @ trend, s[0]
-        return mean, sd * self.sd_scale.get(yn, 1.0), y.copy(), se.copy()
+        return mean, sd
 
     def validation(self) -> dict:
         """Leave-one-out check of every output: RMS error, the RMS of the
@@ -457,9 +480,7 @@ class Emulator:
     def save(self, path) -> Path:
         """Write the design and its results (JSON; the Gaussian processes are
         refitted on load, deterministically)."""
-        p = Path(path_like("path", path))
-        p.write_text(json.dumps(self.to_dict(), indent=1))
-        return p
+        return _write_json(path, self.to_dict())
 
     @classmethod
     def from_dict(cls, d: dict) -> Emulator:
@@ -483,12 +504,7 @@ class Emulator:
     @classmethod
     def load(cls, path) -> Emulator:
         """Read an emulator written by :meth:`save`."""
-        p = Path(path_like("path", path))
-        try:
-            d = json.loads(p.read_text())
-        except (OSError, ValueError) as e:
-            raise InputError(f"emulator file {str(p)!r} cannot be read as JSON: {e}") from None
-        return cls.from_dict(d)
+        return cls.from_dict(_read_json(path, "emulator file"))
 
     def __repr__(self):
         return (f"Emulator({self.test_type}, {self.X.shape[0]} runs, inputs {list(self.names)}, "
@@ -556,11 +572,7 @@ def tire_runner(base=None, shapes=None, **config_overrides):
     if not isinstance(base, DriveConfig):
         raise InputError(f"base must be a DriveConfig, got {_show(base)}")
     if config_overrides:
-        known = {f for f in DriveConfig.__dataclass_fields__}
-        bad = sorted(set(config_overrides) - known)
-        if bad:
-            raise InputError(f"tire_runner: unknown DriveConfig field(s) {bad}")
-        base = replace(base, **config_overrides)
+        base = replace(base, **config_overrides)     # DriveConfig names an unknown field
     base.validate()
     _check_shapes(shapes)
     keymap = {"slip_ratio": "slip", "load_N": "load", "snow_depth_m": "depth",
@@ -767,24 +779,16 @@ class RunTable:
 
     def save(self, path) -> Path:
         """Write the table as JSON."""
-        p = Path(path_like("path", path))
-        p.write_text(json.dumps(self.to_dict(), indent=1))
-        return p
+        return _write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path) -> RunTable:
         """Read a table written by :meth:`save`."""
-        p = Path(path_like("path", path))
-        try:
-            d = json.loads(p.read_text())
-        except (OSError, ValueError) as e:
-            raise InputError(f"run table {str(p)!r} cannot be read as JSON: {e}") from None
-        if not isinstance(d, dict):
-            raise InputError(f"run table {str(p)!r} must hold a JSON object, got {_show(d)}")
+        d = _read_json(path, "run table")
         try:
             args = (d["values"], d["conditions"], d["outputs"], d.get("output_se"))
         except KeyError as e:
-            raise InputError(f"run table {str(p)!r}: missing field {e.args[0]!r}") from None
+            raise InputError(f"run table {str(path)!r}: missing field {e.args[0]!r}") from None
         return cls(*args, y_name=d.get("y_name"), resolution=d.get("resolution"),
                    rtol=d.get("rtol", 1e-6))
 
