@@ -1,4 +1,4 @@
-"""The emulator route for plate and tire data (issue 11; budget about 50 s).
+"""The emulator route for plate and tire data (issue 11; budget about 30 s).
 
 The simulator here is a closed-form stand-in for a drive, written for these
 tests (it does not call the package's mechanism code): an adhesion-slip curve

@@ -1359,8 +1359,7 @@ def diagnose_emulated(data, emulator: Emulator, *, resolution_check=None, holdou
     at_edge = [i.name for i in em.of_kind("parameter")
                if min(base.parameters[i.name] - i.low, i.high - base.parameters[i.name])
                <= 0.02 * (i.high - i.low)]
-    _, sd_at_data = prob.predict(dict(base.parameters, **zero))
-    sd_ratio = float(np.sqrt(np.mean(sd_at_data ** 2) / np.mean(prob.sigma_fixed ** 2)))
+    sd_ratio = float(np.sqrt(np.mean(sd_b ** 2) / np.mean(prob.sigma_fixed ** 2)))
     emulator_limited = sd_ratio > cfg.emulator_sd_ratio
     if numerical is not None and numerical["explains_misfit"]:
         outcome, causes = "inconclusive", []
