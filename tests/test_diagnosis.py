@@ -9,7 +9,7 @@ The CI ensemble (7 mechanisms x 10 seeds, 20 nulls, 10 shifted baselines) runs
 once per session in a process pool (2 workers) at the CI configuration: lab
 paths stepped at design.CI_MAX_INCREMENT in both the generator and the
 diagnosis (the same discretisation on both sides keeps the test fair).
-Budget: about 4 minutes on 2 cores.
+Budget: about 3 minutes on 2 cores (measured 185 s for the file, 159 s of it the ensemble).
 """
 from __future__ import annotations
 
@@ -166,20 +166,50 @@ def test_one_diagnosis_time_is_reported(ensemble):
 # ---------------------------------------------------------------------------
 # ambiguous: peak-then-softening deviator data at one confining pressure
 # ---------------------------------------------------------------------------
+# At one confining pressure, interlocking (excess proportional to pressure) and
+# cohesion_softening (excess constant) raise the peak alike.  They still differ
+# in the strain at which the excess peaks (bond breakage from first yield,
+# interlocking mobilised over plastic strain), and a well-sampled curve shows
+# it: with 40 points per curve the diagnosis names the hidden one either way
+# (second test).  The ambiguity the issue describes is that of a coarsely
+# sampled curve, 6 points (a lab reporting the peak region only): there the
+# shapes are below the noise, and the outcome must be ``ambiguous``.
+
+def _single_pressure(seed, mechanism, effect, n_points):
+    ds = G.generate(seed, mechanism, effect, max_increment=INC, test_types=("triaxial",),
+                    levels={"confining_pressure_Pa": (30.0e3,)},
+                    y_names=("deviatoric_stress_Pa",), n_points=n_points)
+    with tempfile.TemporaryDirectory() as tmp:
+        ds.write(tmp)
+        return diagnose(tmp, max_increment=INC)
+
 
 @pytest.mark.parametrize("seed", D.SEEDS["cohesion_softening"][:2])
 def test_single_pressure_peak_softening_is_ambiguous(seed):
-    ds = G.generate(seed, "cohesion_softening", 3.0e3, max_increment=INC,
-                    test_types=("triaxial",), levels={"confining_pressure_Pa": (30.0e3,)},
-                    y_names=("deviatoric_stress_Pa",))
-    with tempfile.TemporaryDirectory() as tmp:
-        ds.write(tmp)
-        d = diagnose(tmp, max_increment=INC)
+    d = _single_pressure(seed, "cohesion_softening", 3.0e3, n_points=6)
     assert d.outcome == "ambiguous", d.summary()
     assert set(d.ambiguous["mechanisms"]) == {"interlocking", "cohesion_softening"}
-    cands = d.ambiguous["separating_experiment"]["candidates"]
-    press = [c for c in cands if "confining pressures" in c["description"]]
-    assert press and press[0]["cosine"] < d.info["thresholds"]["ambiguity_cosine"], cands
+    # the suggested experiment: more confining pressures, the candidate that
+    # lowers the cosine between the two fingerprints most (two such coarse
+    # curves take it from ~0.999 to ~0.91-0.92)
+    sep = d.ambiguous["separating_experiment"]
+    assert "confining pressures" in sep["description"], sep
+    assert min(c["cosine"] for c in sep["candidates"]) == sep["cosine"]
+    assert sep["cosine"] < d.ambiguous["cosine"], sep
+
+
+@pytest.mark.parametrize("mechanism, effect", [("cohesion_softening", 3.0e3),
+                                               ("interlocking", 4.0)])
+def test_single_pressure_well_sampled_curves_name_the_hidden_cause(mechanism, effect):
+    for seed in D.SEEDS[mechanism][:2]:
+        d = _single_pressure(seed, mechanism, effect, n_points=D.CURVE_POINTS)
+        assert d.outcome == "discrepancy" and d.causes[:1] == [mechanism], d.summary()
+        # the two were compared as near-parallel candidates, not screened apart
+        other = ({"interlocking", "cohesion_softening"} - {mechanism}).pop()
+        assert d.mechanisms[mechanism]["ambiguity_cosine"] > d.info["thresholds"][
+            "ambiguity_cosine"], d.mechanisms[mechanism]
+        assert d.mechanisms[other]["ambiguity_cosine"] == d.mechanisms[mechanism][
+            "ambiguity_cosine"]
 
 
 # ---------------------------------------------------------------------------

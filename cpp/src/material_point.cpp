@@ -72,9 +72,17 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
   ctx.temperature = temperature;
   double volume_strain = 0.0;   // tr(strain) at the start of the increment
   // work space: the current iterate, candidates, and a finite-difference probe
-  Trial cur, cand[2], probe, gold[3];
-  for (Trial* t : {&cur, &cand[0], &cand[1], &probe, &gold[0], &gold[1], &gold[2]})
+  Trial cur, cand[2], probe, gold[3], start;
+  for (Trial* t : {&cur, &cand[0], &cand[1], &probe, &gold[0], &gold[1], &gold[2], &start})
     t->q.assign(nqs, 0.0);
+  // The last Jacobian (finite-difference, then Broyden-updated) and the
+  // stress components it belongs to: along a smooth path the tangent changes
+  // little from one increment to the next, so a quasi-Newton step on it
+  // usually converges without new probes.  It is only a first try: a step
+  // that does not cut the residual tenfold falls back to a fresh
+  // finite-difference Jacobian.
+  Mat J_last;
+  int U_last[6], nu_last = -1;
 
   for (int k = 0; k < n; ++k) {
     const double* L = dL + 9 * k;
@@ -138,6 +146,34 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
 
     evaluate(cur);
     int it = 0;
+    bool have_J = nu > 0 && nu == nu_last && std::equal(U, U + nu, U_last);
+    // quasi-Newton step on the last Jacobian; true where it was taken
+    auto quasi_newton = [&]() {
+      if (!have_J) return false;
+      Eigen::FullPivLU<Mat> lu(J_last);
+      lu.setThreshold(1e-10);
+      if (lu.rank() != nu) return false;
+      const Vec d = lu.solve(-cur.r);
+      if (!d.allFinite() || !(d.squaredNorm() > 0.0)) return false;
+      step(cand[0], d, 1.0);
+      if (!(cand[0].rmax <= tol || cand[0].r2 < 1e-2 * cur.r2)) return false;
+      const Vec dr = cand[0].r - cur.r;
+      J_last += ((dr - J_last * d) * d.transpose()) / d.squaredNorm();
+      std::swap(cur, cand[0]);
+      return true;
+    };
+    if (have_J && cur.rmax > tol) {
+      // where the quasi-Newton steps do not converge, the safeguarded search
+      // below starts from the increment's own start, as without them (a
+      // partly converged quasi-Newton iterate can sit where the search stalls,
+      // e.g. near the apex of a cohesionless cone at 1 Pa)
+      start = cur;
+      while (cur.rmax > tol && it < max_iterations && quasi_newton()) ++it;
+      if (cur.rmax > tol) {
+        std::swap(cur, start);
+        it = 0;
+      }
+    }
     if (nu > 0 && cur.rmax > tol) {
       // Elastic stiffness of the unknowns: the fallback Jacobian.  The
       // finite-difference Jacobian is singular where the response is flat,
@@ -187,6 +223,10 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
           evaluate(probe);
           for (int a = 0; a < nu; ++a) J(a, b) = (probe.r[a] - cur.r[a]) / h;
         }
+        J_last = J;
+        nu_last = nu;
+        std::copy(U, U + nu, U_last);
+        have_J = true;
         // Candidate directions: Newton on the FD Jacobian (least squares,
         // minimum norm, when it is rank deficient) unless it is degenerate
         // relative to the elastic stiffness, then the elastic step.

@@ -245,29 +245,35 @@ class _Problem:
         return self.white(self.y - eta)
 
     def fit(self, start: _Model, max_nfev=60):
-        """Bounded least squares in [0, 1] coordinates; returns (model, e, J (N, p))."""
+        """Bounded least squares in [0, 1] coordinates, with the weak prior
+        thresholds.PRIOR_WEIGHT (u - u_start) as extra residuals; returns
+        (model, e (N,), J (N, p), u): the data rows only."""
         cache = {}
+        u0 = np.clip(start.u(), 0.0, 1.0)
+        n, w = self.ev.n, T.PRIOR_WEIGHT
 
-        def fun(u):
+        def data(u):
             key = u.tobytes()
             if key not in cache:
                 cache.clear()
                 cache[key] = self.resid(start.with_u(u))
             return cache[key]
 
+        def fun(u):
+            return np.concatenate([data(u), w * (u - u0)])
+
         def jac(u):
-            r0 = fun(u)
+            r0 = data(u)
             J = _fd_jacobian(lambda v: self.resid(start.with_u(v)), u, u.size, r0)
             cache.clear()
             cache[u.tobytes()] = r0
-            return J
+            return np.vstack([J, w * np.eye(u.size)])
 
-        u0 = np.clip(start.u(), 0.0, 1.0)
         sol = optimize.least_squares(fun, u0, jac=jac, bounds=(0.0, 1.0), method="trf",
                                      x_scale="jac", max_nfev=max_nfev, xtol=1e-7, ftol=1e-7)
         m = start.with_u(sol.x)
-        e = fun(sol.x)
-        return m, e, sol.jac, sol.x
+        e = data(sol.x)
+        return m, e, sol.jac[:n], sol.x
 
     def fingerprint(self, model: _Model, eta0, mech: str) -> np.ndarray:
         """Whitened d(eta)/d(effect/top) at effect 0 for each effect parameter of mech:
@@ -428,16 +434,19 @@ def _heldout(e, J, exp_of_point, n_exp, fold_of_exp, train_mask_fn=None):
     """Per-experiment held-out whitened SSR (n_exp,; NaN where never held out).
 
     For each fold: the Gauss-Newton step from the full-data optimum using the
-    training rows only, delta = (J_tr^T J_tr)^+ J_tr^T e_tr, and the held-out
+    training rows only and the fit's weak prior (ridge w = thresholds.PRIOR_WEIGHT
+    on the step), delta = (J_tr^T J_tr + w^2 I)^-1 J_tr^T e_tr, and the held-out
     residual e_k - J_k delta.  ``fold_of_exp``: fold label per experiment, -1 =
     always in training."""
     err = np.full(n_exp, np.nan)
     labels = sorted(set(int(f) for f in fold_of_exp if f >= 0))
+    ridge = T.PRIOR_WEIGHT * np.eye(J.shape[1])
+    zeros = np.zeros(J.shape[1])
     for k in labels:
         test_exp = fold_of_exp == k
         test = test_exp[exp_of_point]
         tr = ~test
-        Jt, et = J[tr], e[tr]
+        Jt, et = np.vstack([J[tr], ridge]), np.concatenate([e[tr], zeros])
         delta = np.linalg.lstsq(Jt, et, rcond=1e-10)[0]
         r = e[test] - J[test] @ delta
         sse = np.bincount(exp_of_point[test], weights=r * r, minlength=n_exp)

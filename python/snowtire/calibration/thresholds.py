@@ -31,6 +31,19 @@ AMBIGUITY_COSINE = 0.9
 #: of at most half the noise)
 GOF_TOLERANCE = 0.25
 
+#: weak Gaussian prior on every parameter a diagnosis fits, in its [0, 1]
+#: coordinate (its physical range; log range for E): centred on the fit's
+#: start, sd = 1 / PRIOR_WEIGHT ranges.  It costs at most 1 in chi-square
+#: across a whole range, nothing against the data's information on an
+#: identified parameter, but it settles the directions the data leave flat
+#: (Poisson ratio and dilatancy without volumetric data; phi against c at one
+#: confining pressure) at the nearest point instead of wherever round-off
+#: leaves them.  Without it, a 1e-10 change in the driver's arithmetic moved
+#: the fitted dilatancy of one single-pressure dataset from 1 to 21 deg and its
+#: held-out gain from 0.65 to 0.56.  The held-out refits (linearised) use the
+#: same ridge.
+PRIOR_WEIGHT = 1.0
+
 #: the emulator route (plate/tire data: tens of points) adds a significance
 #: condition to the GOF: with nu dof the reduced chi-square scatters by
 #: sqrt(2 / nu) (0.27 at nu = 28) even for a perfect model, more than the
