@@ -162,19 +162,9 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
       std::swap(cur, cand[0]);
       return true;
     };
-    if (have_J && cur.rmax > tol) {
-      // where the quasi-Newton steps do not converge, the safeguarded search
-      // below starts from the increment's own start, as without them (a
-      // partly converged quasi-Newton iterate can sit where the search stalls,
-      // e.g. near the apex of a cohesionless cone at 1 Pa)
-      start = cur;
-      while (cur.rmax > tol && it < max_iterations && quasi_newton()) ++it;
-      if (cur.rmax > tol) {
-        std::swap(cur, start);
-        it = 0;
-      }
-    }
-    if (nu > 0 && cur.rmax > tol) {
+    // The safeguarded search (elastic second guess, finite-difference Newton,
+    // line searches) for at most `budget` iterations in all; true once converged.
+    auto search = [&](int budget) -> bool {
       // Elastic stiffness of the unknowns: the fallback Jacobian.  The
       // finite-difference Jacobian is singular where the response is flat,
       // e.g. at the apex of a cohesionless Drucker-Prager cone (c = 0): there
@@ -208,13 +198,8 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
       Mat J(nu, nu);
       Vec dirs[2];
       for (;; ++it) {
-        if (cur.rmax <= tol) break;
-        if (it >= max_iterations) {
-          std::ostringstream os;
-          os << "material-point driver did not converge at increment " << k << " (residual "
-             << cur.rmax << " Pa after " << it << " iterations)";
-          throw std::runtime_error(os.str());
-        }
+        if (cur.rmax <= tol) return true;
+        if (it >= budget) return false;
         // forward finite-difference Jacobian
         for (int b = 0; b < nu; ++b) {
           std::copy(cur.de, cur.de + 6, probe.de);
@@ -321,6 +306,31 @@ PathResult run_path(const sph::ConstitutiveModel& model, const double sigma0[6],
           step(*next, dirs[ie], 1.0);
         }
         std::swap(cur, *next);
+      }
+    };
+    bool quasi_newton_moved = false;
+    if (have_J && cur.rmax > tol) {
+      start = cur;
+      while (cur.rmax > tol && it < max_iterations && quasi_newton()) {
+        ++it;
+        quasi_newton_moved = true;
+      }
+    }
+    if (nu > 0 && cur.rmax > tol) {
+      // A partly converged quasi-Newton iterate usually needs one or two more
+      // iterations; but it can sit where the search stalls (near the apex of
+      // a cohesionless cone at 1 Pa), so after a few the search restarts from
+      // the increment's own start, as without the quasi-Newton steps.
+      bool ok = quasi_newton_moved && search(it + 8);
+      if (!ok && quasi_newton_moved) {
+        std::swap(cur, start);
+        it = 0;
+      }
+      if (!ok && !search(max_iterations)) {
+        std::ostringstream os;
+        os << "material-point driver did not converge at increment " << k << " (residual "
+           << cur.rmax << " Pa after " << it << " iterations)";
+        throw std::runtime_error(os.str());
       }
     }
     // accept
