@@ -452,10 +452,18 @@ void FEBody::evaluate() {
   long long bad = -1;
   double badJ = 0.0;
   double dtmin = std::numeric_limits<double>::infinity();
-  apply_pressure();  // depends on x only; before the region so one region does the rest
+  p_now_ = pressure_at(time_);
+  const bool pressurised = !pface_.empty() && p_now_ != 0.0;
+  const std::size_t nfaces = pface_.size() / 4;
   const auto& gr = params.gravity;
 #pragma omp parallel if (ne_ >= kParallelMin)
   {
+  // the pressure load depends on x only; its face pass needs no barrier of its
+  // own (the element loop's barrier precedes the node gather that reads it)
+  if (pressurised) {
+#pragma omp for schedule(static) nowait
+    for (std::size_t fc = 0; fc < nfaces; ++fc) pressure_face_forces(fc);
+  }
   if (batched_) {
 #pragma omp for reduction(+ : eint, ehg) reduction(min : dtmin) schedule(static)
     for (std::size_t b = 0; b < nb_; ++b) {
@@ -500,6 +508,13 @@ void FEBody::evaluate() {
       const double* fo = &fe_[node_elem_[k]];
       s[0] += fo[0]; s[1] += fo[W]; s[2] += fo[2 * W];
     }
+    double fl[3] = {0.0, 0.0, 0.0};
+    if (pressurised)
+      for (int64_t k = pnode_start_[i]; k < pnode_start_[i + 1]; ++k) {
+        const double* pf = &pface_force_[3 * pnode_corner_[k]];
+        fl[0] += pf[0]; fl[1] += pf[1]; fl[2] += pf[2];
+      }
+    for (int c = 0; c < 3; ++c) f_load_[3 * i + c] = fl[c];
     for (int c = 0; c < 3; ++c) {
       f_int_[3 * i + c] = s[c];
       f[3 * i + c] = s[c] + f_ext[3 * i + c] + f_load_[3 * i + c] + mass[i] * gr[c];
@@ -688,6 +703,14 @@ void FEBody::set_pressure_faces(const std::vector<int64_t>& faces) {
       throw std::invalid_argument(os.str());
     }
   pface_ = faces;
+  const std::size_t nc = faces.size();
+  pface_force_.assign(3 * nc, 0.0);
+  pnode_start_.assign(n_ + 1, 0);
+  for (std::size_t k = 0; k < nc; ++k) ++pnode_start_[faces[k] + 1];
+  for (std::size_t i = 0; i < n_; ++i) pnode_start_[i + 1] += pnode_start_[i];
+  pnode_corner_.assign(nc, 0);
+  std::vector<int64_t> fill(pnode_start_.begin(), pnode_start_.end() - 1);
+  for (std::size_t k = 0; k < nc; ++k) pnode_corner_[fill[faces[k]]++] = static_cast<int64_t>(k);
 }
 
 void FEBody::set_pressure(double pressure, double t_start, double t_ramp) {
@@ -708,30 +731,26 @@ double FEBody::pressure_at(double t) const {
   return p_final_ * 0.5 * (1.0 - std::cos(M_PI * s));
 }
 
-void FEBody::apply_pressure() {
-  std::fill(f_load_.begin(), f_load_.end(), 0.0);
-  p_now_ = pressure_at(time_);
-  if (pface_.empty() || p_now_ == 0.0) return;
+void FEBody::pressure_face_forces(std::size_t fc) {
   const double gp = 1.0 / std::sqrt(3.0);
   const double xi[4] = {-1, 1, 1, -1}, eta[4] = {-1, -1, 1, 1};
-  const std::size_t nf = pface_.size() / 4;
-  for (std::size_t fc = 0; fc < nf; ++fc) {
-    const int64_t* q = &pface_[4 * fc];
-    Vec3 X[4];
-    for (int a = 0; a < 4; ++a) X[a] = Vec3(x[3 * q[a]], x[3 * q[a] + 1], x[3 * q[a] + 2]);
-    for (int g = 0; g < 4; ++g) {
-      const double s = xi[g] * gp, t = eta[g] * gp;
-      Vec3 xs = Vec3::Zero(), xt = Vec3::Zero();
-      double N[4];
-      for (int a = 0; a < 4; ++a) {
-        N[a] = 0.25 * (1 + xi[a] * s) * (1 + eta[a] * t);
-        xs += 0.25 * xi[a] * (1 + eta[a] * t) * X[a];
-        xt += 0.25 * eta[a] * (1 + xi[a] * s) * X[a];
-      }
-      const Vec3 nda = xs.cross(xt);  // outward area element (unit Gauss weights)
-      for (int a = 0; a < 4; ++a)
-        for (int c = 0; c < 3; ++c) f_load_[3 * q[a] + c] -= p_now_ * N[a] * nda(c);
+  const int64_t* q = &pface_[4 * fc];
+  double* out = &pface_force_[12 * fc];
+  std::fill(out, out + 12, 0.0);
+  Vec3 X[4];
+  for (int a = 0; a < 4; ++a) X[a] = Vec3(x[3 * q[a]], x[3 * q[a] + 1], x[3 * q[a] + 2]);
+  for (int g = 0; g < 4; ++g) {
+    const double s = xi[g] * gp, t = eta[g] * gp;
+    Vec3 xs = Vec3::Zero(), xt = Vec3::Zero();
+    double N[4];
+    for (int a = 0; a < 4; ++a) {
+      N[a] = 0.25 * (1 + xi[a] * s) * (1 + eta[a] * t);
+      xs += 0.25 * xi[a] * (1 + eta[a] * t) * X[a];
+      xt += 0.25 * eta[a] * (1 + xi[a] * s) * X[a];
     }
+    const Vec3 nda = xs.cross(xt);  // outward area element (unit Gauss weights)
+    for (int a = 0; a < 4; ++a)
+      for (int c = 0; c < 3; ++c) out[3 * a + c] -= p_now_ * N[a] * nda(c);
   }
 }
 

@@ -191,6 +191,11 @@ class FEBody : public solver::Body {
   std::vector<double> f_int_;    // 3N internal + hourglass
   std::vector<double> f_load_;   // 3N pressure
   std::vector<int64_t> pface_;
+  // pressure load in two passes that parallelise: per-face corner forces
+  // (12 per face), then a per-node gather through a node -> corner index
+  std::vector<double> pface_force_;         // 12 F
+  std::vector<int64_t> pnode_start_;        // N + 1
+  std::vector<int64_t> pnode_corner_;       // 4 F: corner slots (4 fc + a) by node
   double p_final_ = 0.0, p_start_ = 0.0, p_ramp_ = 0.0, p_now_ = 0.0;
   std::vector<int64_t> rigid_nodes_;
   std::vector<uint8_t> is_rigid_;
@@ -202,7 +207,7 @@ class FEBody : public solver::Body {
   double w_contact_ = 0.0;
   double e_int_ = 0.0, e_hg_ = 0.0, w_ext_ = 0.0, e_kin_n_ = 0.0, e_damp_ = 0.0;
   void integrate_rigid(double dt_kick, double dt, double& wext, double& ekn);
-  void apply_pressure();
+  void pressure_face_forces(std::size_t fc);   // corner forces of face fc at p_now_
   double time_ = 0.0;
   bool evaluated_ = false;
   long long eval_count_ = 0;
