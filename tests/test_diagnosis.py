@@ -9,7 +9,9 @@ The CI ensemble (7 mechanisms x 10 seeds, 20 nulls, 10 shifted baselines) runs
 once per session in a process pool (2 workers) at the CI configuration: lab
 paths stepped at design.CI_MAX_INCREMENT in both the generator and the
 diagnosis (the same discretisation on both sides keeps the test fair).
-Budget: about 3 minutes on 2 cores (measured 185 s for the file, 159 s of it the ensemble).
+Budget: about 3 minutes on 2 cores (measured 166 s for the file).  A case's fresh-seed test set
+is simulated in the same batch as its dataset (generator.generate_batch) and read
+only after the decision.
 """
 from __future__ import annotations
 
@@ -40,11 +42,10 @@ def _material(model: dict) -> SnowMaterial:
     return SnowMaterial(mechanisms=model["mechanisms"], **model["parameters"])
 
 
-def _fresh_gain(truth, diag_dict, seed) -> float:
-    """1 - err_ext / err_base on a fresh-seed dataset of the same truth (new
-    design jitter, replicates and noise); err = sum ((y - model) / y_sigma)^2."""
-    ds = G.generate(seed, truth["mechanism"], truth["effect"], baseline=truth["baseline"],
-                    max_increment=INC)
+def _fresh_gain(ds, diag_dict) -> float:
+    """1 - err_ext / err_base on ``ds``, a fresh-seed dataset of the diagnosed
+    truth (new design jitter, replicates and noise) that played no part in the
+    decision; err = sum ((y - model) / y_sigma)^2."""
     with tempfile.TemporaryDirectory() as tmp:
         ds.write(tmp)
         data = load_measurements(tmp)
@@ -62,10 +63,16 @@ def _fresh_gain(truth, diag_dict, seed) -> float:
 
 def _one(case):
     kind, mech, effect, seed = case
+    fresh = None
     if kind == "shifted":
         ds = G.generate(seed, shifted=True, max_increment=INC)
+    elif mech:
+        # the fresh-seed test set of the same truth (seed + 500: its own design
+        # and noise streams) is simulated in the same batch, and read only
+        # after the decision
+        ds, fresh = G.generate_batch([seed, seed + 500], mech, effect, max_increment=INC)
     else:
-        ds = G.generate(seed, mech, effect if mech else None, max_increment=INC)
+        ds = G.generate(seed, None, None, max_increment=INC)
     with tempfile.TemporaryDirectory() as tmp:
         ds.write(tmp)
         d = diagnose(tmp, max_increment=INC, threads=1)
@@ -74,7 +81,7 @@ def _one(case):
            "seconds": d.info["seconds"],
            "p": {m: s["rounds"][0]["p_value"] for m, s in d.mechanisms.items()}}
     if mech and d.causes and d.causes[0] == mech:
-        out["fresh_gain"] = _fresh_gain(ds.truth, d.to_dict(), seed + 500)
+        out["fresh_gain"] = _fresh_gain(fresh, d.to_dict())
     return out
 
 

@@ -452,3 +452,23 @@ def test_without_reported_sigma(tmp_path):
                     report_sigma=False)
     data = load_measurements(ds.write(str(tmp_path / "nosigma")))
     assert all(c.y_sigma is None for d in data.observations.values() for c in d.values())
+
+
+def test_batched_fresh_seed_set_equals_a_separate_one():
+    """generate_batch([s1, s2]) (how the diagnosis tests get the fresh-seed test
+    set of a truth) gives for s2 what a separate generate(s2, baseline=s1's)
+    gives: the same design and noise draws, the same curves to round-off, every
+    test type (direct shear at each seed's own specimen height) included."""
+    mech, eff = "interlocking", D.MECHANISMS["interlocking"]["effects"][0]
+    first, fresh = G.generate_batch([SEED, SEED + 500], mech, eff, replicates=False,
+                                    max_increment=COARSE)
+    alone = G.generate(SEED + 500, mech, eff, replicates=False, max_increment=COARSE,
+                       baseline=first.truth["baseline"])
+    assert fresh.experiments == alone.experiments
+    assert fresh.truth["specimen_height_m"] != first.truth["specimen_height_m"]
+    a = np.array([o[4] for o in fresh.observations])
+    b = np.array([o[4] for o in alone.observations])
+    assert [o[:4] for o in fresh.observations] == [o[:4] for o in alone.observations]
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    assert fresh.truth["baseline"] == first.truth["baseline"]
+    assert fresh.truth["seed"] == SEED + 500

@@ -646,35 +646,9 @@ def _cell(v) -> str:
     return repr(float(v))
 
 
-def generate(seed: int, mechanism: str | None = None, effect: float | None = None, *,
-             shifted: bool = False, noise: bool = True, replicates: bool = True,
-             test_types=TEST_TYPES, max_increment: float = D.MAX_INCREMENT,
-             n_points: int = D.CURVE_POINTS, report_sigma: bool = True,
-             baseline: dict | None = None, levels: dict | None = None,
-             y_names: tuple | None = None) -> Dataset:
-    """One dataset: the baseline drawn near NOMINAL (SHIFTED_RANGES if ``shifted``),
-    a full factorial per test type with jittered levels, replicates, batches,
-    the hidden mechanism (effect default: its first design value) and noise.
-
-    The design and the noise come from two independent streams of ``seed``, so
-    the same seed gives the same design and the same noise draws whatever the
-    mechanism: effect 0 reproduces the baseline dataset exactly.
-
-    y_sigma (``report_sigma``) is the per-point part of the noise only, from the
-    observed y (a lab's stated precision); the per-curve offset is not in it, so
-    a likelihood with y_sigma alone overstates the information (measured on a
-    null dataset: chi2_reduced 3.9 of the baseline calibration).
-
-    ``baseline``: the baseline parameters to use instead of the seed's draw (the
-    draw still happens, so the design and noise streams are unchanged): a fresh
-    test set of the same truth is ``generate(new_seed, mech, effect,
-    baseline=old.truth['baseline'])``.  ``levels``: {covariate: tuple of levels}
-    replacing design.LEVELS entries (no jitter on them), e.g. a single
-    confining pressure.  ``y_names``: keep only these y names (e.g. no
-    volumetric strain)."""
-    if mechanism is not None and effect is None:
-        effect = D.MECHANISMS[mechanism]["effects"][0]
-    mech = Mechanism(mechanism, float(effect or 0.0))
+def _design(seed, shifted, baseline, levels, replicates, test_types):
+    """The seed's design: (base, exps, height, levels, rng_noise).  The design and
+    the noise come from two independent streams of ``seed``."""
     rng_design, rng_noise = (np.random.default_rng(s)
                              for s in np.random.SeedSequence(int(seed)).spawn(2))
     base = _draw_baseline(rng_design, D.SHIFTED_RANGES if shifted else D.BASELINE_RANGES)
@@ -705,26 +679,103 @@ def generate(seed: int, mechanism: str | None = None, effect: float | None = Non
         e["experiment_id"] = f"{ID_PREFIX[e['test_type']]}-{counters[e['test_type']]:03d}"
         if e["test_type"] == "direct_shear":
             e["specimen_height_m"] = height
+    return base, exps, height, levels, rng_noise
 
-    # noise-free curves, batched per test type
+
+def _clean_curves(designs, base, mech, test_types, max_increment, n_points):
+    """Noise-free curves {eid: {y_name: y}} per design, every design's rows of a
+    test type in one batch (the batched material point costs about the same
+    for one dataset's rows as for several: numpy call overhead dominates)."""
     xs = {tt: x_points(tt, n_points) for tt in TEST_TYPES}
-    clean = {}
+    out = [{} for _ in designs]
     for tt in test_types:
-        rows = [e for e in exps if e["test_type"] == tt]
+        rows = [(k, e) for k, d in enumerate(designs) for e in d[1] if e["test_type"] == tt]
         if not rows:
             continue
-        x = xs[tt] * (height if tt == "direct_shear" else 1.0)
+        heights = [designs[k][2] for k, _ in rows]
+        if tt == "direct_shear":
+            # the curves are measured at displacement xs * height, that is at
+            # shear strain xs whatever the height: one strain grid for the batch
+            x, h = xs[tt] * heights[0], heights[0]
+        else:
+            x, h = xs[tt], None
         ys = simulate(tt, base, mech, x=x,
-                      density=[e["density_kg_m3"] for e in rows],
-                      temperature=[e["temperature_C"] for e in rows],
-                      strain_rate=[e["strain_rate_1_s"] for e in rows],
-                      confining_pressure=[e.get("confining_pressure_Pa", 0.0) for e in rows],
-                      normal_stress=[e.get("normal_stress_Pa", 0.0) for e in rows],
-                      specimen_height=height if tt == "direct_shear" else None,
-                      max_increment=max_increment)
-        for j, e in enumerate(rows):
-            clean[e["experiment_id"]] = {yn: ys[yn][j] for yn in CURVES[tt][1]}
+                      density=[e["density_kg_m3"] for _, e in rows],
+                      temperature=[e["temperature_C"] for _, e in rows],
+                      strain_rate=[e["strain_rate_1_s"] for _, e in rows],
+                      confining_pressure=[e.get("confining_pressure_Pa", 0.0) for _, e in rows],
+                      normal_stress=[e.get("normal_stress_Pa", 0.0) for _, e in rows],
+                      specimen_height=h, max_increment=max_increment)
+        for j, (k, e) in enumerate(rows):
+            out[k][e["experiment_id"]] = {yn: ys[yn][j] for yn in CURVES[tt][1]}
+    return out
 
+
+def generate(seed: int, mechanism: str | None = None, effect: float | None = None, *,
+             shifted: bool = False, noise: bool = True, replicates: bool = True,
+             test_types=TEST_TYPES, max_increment: float = D.MAX_INCREMENT,
+             n_points: int = D.CURVE_POINTS, report_sigma: bool = True,
+             baseline: dict | None = None, levels: dict | None = None,
+             y_names: tuple | None = None) -> Dataset:
+    """One dataset: the baseline drawn near NOMINAL (SHIFTED_RANGES if ``shifted``),
+    a full factorial per test type with jittered levels, replicates, batches,
+    the hidden mechanism (effect default: its first design value) and noise.
+
+    The design and the noise come from two independent streams of ``seed``, so
+    the same seed gives the same design and the same noise draws whatever the
+    mechanism: effect 0 reproduces the baseline dataset exactly.
+
+    y_sigma (``report_sigma``) is the per-point part of the noise only, from the
+    observed y (a lab's stated precision); the per-curve offset is not in it, so
+    a likelihood with y_sigma alone overstates the information (measured on a
+    null dataset: chi2_reduced 3.9 of the baseline calibration).
+
+    ``baseline``: the baseline parameters to use instead of the seed's draw (the
+    draw still happens, so the design and noise streams are unchanged): a fresh
+    test set of the same truth is ``generate(new_seed, mech, effect,
+    baseline=old.truth['baseline'])`` (or both at once: generate_batch).
+    ``levels``: {covariate: tuple of levels} replacing design.LEVELS entries (no
+    jitter on them), e.g. a single confining pressure.  ``y_names``: keep only
+    these y names (e.g. no volumetric strain)."""
+    return generate_batch([seed], mechanism, effect, shifted=shifted, noise=noise,
+                          replicates=replicates, test_types=test_types,
+                          max_increment=max_increment, n_points=n_points,
+                          report_sigma=report_sigma, baseline=baseline, levels=levels,
+                          y_names=y_names)[0]
+
+
+def generate_batch(seeds, mechanism: str | None = None, effect: float | None = None, *,
+                   shifted: bool = False, noise: bool = True, replicates: bool = True,
+                   test_types=TEST_TYPES, max_increment: float = D.MAX_INCREMENT,
+                   n_points: int = D.CURVE_POINTS, report_sigma: bool = True,
+                   baseline: dict | None = None, levels: dict | None = None,
+                   y_names: tuple | None = None) -> list:
+    """Datasets of one truth for several seeds, simulated in one batch: the first
+    seed's baseline (or ``baseline``) for all, each seed's own design and noise
+    streams.  ``generate_batch([s1, s2], m, e)[1]`` equals ``generate(s2, m, e,
+    baseline=generate(s1, m, e).truth['baseline'])`` up to round-off (the
+    fresh-seed test set of a truth).  Other arguments: as :func:`generate`."""
+    if mechanism is not None and effect is None:
+        effect = D.MECHANISMS[mechanism]["effects"][0]
+    mech = Mechanism(mechanism, float(effect or 0.0))
+    designs = []
+    for seed in seeds:
+        d = _design(seed, shifted, baseline, levels, replicates, test_types)
+        if baseline is None:
+            baseline = d[0].as_dict()
+        designs.append(d)
+    base = designs[0][0]
+    cleans = _clean_curves(designs, base, mech, test_types, max_increment, n_points)
+    return [_observe(seed, d, clean, mech, mechanism, effect, shifted, noise, test_types,
+                     max_increment, n_points, report_sigma, y_names)
+            for seed, d, clean in zip(seeds, designs, cleans)]
+
+
+def _observe(seed, design, clean, mech, mechanism, effect, shifted, noise, test_types,
+             max_increment, n_points, report_sigma, y_names) -> Dataset:
+    """The noisy observations of one design (its noise stream) and its truth."""
+    base, exps, height, levels, rng_noise = design
+    xs = {tt: x_points(tt, n_points) for tt in TEST_TYPES}
     # noise: levels per (test type, y name), then per experiment and curve
     levels_noise = {}
     for tt in TEST_TYPES:
