@@ -6,7 +6,8 @@ Synthetic data come from the package's material-point driver
 own standard errors, and to ~1e-4 from noise-free data.  The phi-c correlation
 is checked against the design: one confining pressure cannot separate phi from
 c (the failure deviator q_f = a(phi) sigma_3 + b(phi, c) gives one number), three
-can.  Budget: ~10 s on one thread (measured 9 s; each fit ~1-1.5 s: 5 starts,
+can.  Budget: ~15 s on one thread (measured 9 s before the cluster-robust test, which adds
+4.6 s for two 15-experiment fits; each small fit ~1-1.5 s: 5 starts,
 ~0.5-1 ms per path).
 """
 from __future__ import annotations
@@ -38,9 +39,11 @@ SHEAR_STEPS = 400               # gamma 0.1 in steps of MAX_INCREMENT, sampled e
 
 
 def synthetic(s3s=(10e3, 20e3, 40e3), vol=True, oed=True, shear=True, noise=0.02, seed=1,
-              give_sigma=True, replicates=1, abs_noise=None):
+              give_sigma=True, replicates=1, abs_noise=None, offset=0.0):
     """MeasuredData from the driver at TRUE: noise = fraction of each curve's
-    largest |y| (or abs_noise {y_name: sigma}), y_sigma written when give_sigma."""
+    largest |y| (or abs_noise {y_name: sigma}), y_sigma written when give_sigma;
+    offset: a per-curve offset, that fraction of the curve's largest |y| times
+    one normal draw per curve (a specimen's seating error; not in y_sigma)."""
     rng = np.random.default_rng(seed)
     exps, obs = [], {}
 
@@ -50,6 +53,8 @@ def synthetic(s3s=(10e3, 20e3, 40e3), vol=True, oed=True, shear=True, noise=0.02
         for xn, x, yn, y in curves:
             s = abs_noise[yn] if abs_noise else noise * float(np.max(np.abs(y)))
             yy = y + s * rng.standard_normal(y.size)
+            if offset:
+                yy = yy + offset * float(np.max(np.abs(y))) * rng.standard_normal()
             out.append(Curve(xn, x, yn, yy, np.full(y.size, s) if give_sigma and s else None))
         obs[eid] = out
 
@@ -258,3 +263,21 @@ def test_bounds_and_start_checks():
         calibrate(d, fixed=["youngs_modulus"], starts=[{"youngs_modulus": 1e7}])
     assert math.isnan(calibrate(d, fixed=["cohesion", "poisson_ratio", "dilatancy_angle"],
                                 starts=[{}]).phi_c_correlation)
+
+
+def test_standard_errors_by_experiment_see_per_curve_offsets():
+    """A per-curve offset (3 % of the curve's scale) on top of 0.5 % point noise
+    correlates the ~30 points of a curve.  The plain SEs (points independent,
+    scaled by chi2_reduced) cannot see that; the cluster-robust ones (over the
+    15 experiments) must come out larger, by about sqrt(points per curve) for a
+    level-like parameter.  With independent noise only the two agree within a
+    factor 2 (the cluster-robust estimate scatters with 15 clusters)."""
+    iid = calibrate(synthetic(noise=0.02, replicates=3, seed=3))
+    off = calibrate(synthetic(noise=0.005, offset=0.03, replicates=3, seed=3))
+    for name in PARAMETERS:
+        a, b = iid.standard_errors[name], iid.standard_errors_by_experiment[name]
+        assert 0.5 < b / a < 2.0, (name, a, b)
+    ratios = {n: off.standard_errors_by_experiment[n] / off.standard_errors[n]
+              for n in PARAMETERS}
+    assert ratios["cohesion"] > 2.0 and ratios["friction_angle"] > 2.0, ratios
+    assert set(off.to_dict()["standard_errors_by_experiment"]) == set(PARAMETERS)

@@ -372,6 +372,13 @@ class CalibrationResult:
     unconstrained: {name: reason}; at_bound: parameters on a bound of their range.
     skipped: plate/tire experiments left out; start_costs: (start, cost) of each start.
     density, cone: of the returned ``material``.
+    standard_errors_by_experiment: {name: SE or None}, cluster-robust over
+        experiments: (J^T J)^-1 (sum_g J_g^T r_g r_g^T J_g) (J^T J)^-1 with the
+        small-sample factor G/(G-1) (n-1)/(n-p), G experiments.  The plain
+        ``standard_errors`` treat every point as independent; a lab curve's
+        points share the specimen (a per-curve offset, a seating error), which
+        makes them understate the uncertainty.  These do not assume a noise
+        model; they need several experiments (None below 3, rough below ~10).
     """
 
     parameters: dict
@@ -393,6 +400,7 @@ class CalibrationResult:
     start_costs: list = field(default_factory=list)
     density: float = 350.0
     cone: str | None = None
+    standard_errors_by_experiment: dict = field(default_factory=dict)
     absolute_sigma: bool = False
 
     def __post_init__(self):
@@ -438,14 +446,16 @@ class CalibrationResult:
 
     def summary(self) -> str:
         """A short table: estimate, SE, flags, and the fit statistics."""
-        lines = [f"{'parameter':<17}{'estimate':>14}{'SE':>12}  unit  note"]
+        lines = [f"{'parameter':<17}{'estimate':>14}{'SE':>12}{'SE by exp.':>12}  unit  note"]
         for n in PARAMETERS:
             se = self.standard_errors.get(n)
+            sc = self.standard_errors_by_experiment.get(n)
             note = "fixed" if n in self.fixed else self.unconstrained.get(n, "")
             if n in self.at_bound:
                 note = (note + "; " if note else "") + "at bound"
             lines.append(f"{n:<17}{self.parameters[n]:>14.6g}"
-                         f"{'-' if se is None else format(se, '.3g'):>12}  {UNITS[n]:<4}  {note}")
+                         f"{'-' if se is None else format(se, '.3g'):>12}"
+                         f"{'-' if sc is None else format(sc, '.3g'):>12}  {UNITS[n]:<4}  {note}")
         lines.append(f"chi2_reduced {self.chi2_reduced:.4g} (chi2 {self.chi2:.4g}, dof {self.dof})"
                      f"; phi-c correlation {self.phi_c_correlation:.3f}")
         return "\n".join(lines)
@@ -466,7 +476,9 @@ class CalibrationResult:
             return v
         return f({
             "parameters": self.parameters, "units": UNITS,
-            "standard_errors": self.standard_errors, "free": list(self.free),
+            "standard_errors": self.standard_errors,
+            "standard_errors_by_experiment": self.standard_errors_by_experiment,
+            "free": list(self.free),
             "covariance": self.covariance, "correlation": self.correlation,
             "phi_c_correlation": self.phi_c_correlation, "chi2": self.chi2, "dof": self.dof,
             "chi2_reduced": self.chi2_reduced, "absolute_sigma": self.absolute_sigma,
@@ -578,6 +590,36 @@ def _starts(starts, coords: _Coords, e_guess) -> list:
             raise InputError(f"starts[{i}]: dilatancy_angle {d['dilatancy_angle']!r} exceeds "
                              f"the friction angle {phi!r}")
         out.append(d)
+    return out
+
+
+def _clustered_se(jac, r, blocks, live, g, free, unconstrained, dead, n, p) -> dict:
+    """Cluster-robust SEs over experiments (see CalibrationResult): {name: SE or
+    None}.  jac (n, p): whitened d(model)/du; r (n,): whitened residuals."""
+    out = {n_: None for n_ in PARAMETERS}
+    eids = []
+    for b in blocks:
+        eids += [b["eid"]] * b["y"].size
+    labels = {e: k for k, e in enumerate(dict.fromkeys(eids))}
+    cl = np.array([labels[e] for e in eids])
+    n_cl = len(labels)
+    if n_cl < 3 or not live.any():
+        return out
+    J = jac[:, live]
+    _, sv, vt = np.linalg.svd(J, full_matrices=False)
+    sv = np.maximum(sv, sv.max() * 1e-15)
+    bread = (vt.T / sv ** 2) @ vt                      # (J^T J)^-1 on the live coordinates
+    score = np.zeros((n_cl, J.shape[1]))
+    np.add.at(score, cl, J * r[:, None])               # J_g^T r_g per experiment
+    meat = score.T @ score
+    factor = n_cl / (n_cl - 1) * (n - 1) / max(n - p, 1)
+    cov_u = np.zeros((p, p))
+    idx = np.flatnonzero(live)
+    cov_u[np.ix_(idx, idx)] = factor * bread @ meat @ bread
+    cov = g @ cov_u @ g.T
+    for i, name in enumerate(free):
+        if name not in unconstrained and name not in dead:
+            out[name] = float(math.sqrt(max(cov[i, i], 0.0)))
     return out
 
 
@@ -800,6 +842,7 @@ def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: b
     for i, name in enumerate(free):
         if name not in unconstrained:
             se[name] = float(se_all[i])
+    se_cl = _clustered_se(jac, r_best, blocks, live, g, free, unconstrained, dead, n, p)
     at_bound = tuple(name for j, name in enumerate(free) if best[j] <= 1e-6 or best[j] >= 1 - 1e-6)
 
     # per-experiment outputs
@@ -827,4 +870,4 @@ def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: b
         chi2_reduced=chi2_red, residuals=residuals, predictions=predictions, sigma=sigma_d,
         noise_source=source, fixed=fx, unconstrained=unconstrained, at_bound=at_bound,
         skipped=skipped, start_costs=costs, density=material.density, cone=material.cone,
-        absolute_sigma=absolute_sigma)
+        absolute_sigma=absolute_sigma, standard_errors_by_experiment=se_cl)
