@@ -593,32 +593,26 @@ def _starts(starts, coords: _Coords, e_guess) -> list:
     return out
 
 
-def _clustered_se(jac, r, blocks, live, g, free, unconstrained, dead, n, p) -> dict:
+def _clustered_se(jac, r, bread, blocks, live, g, free, unconstrained) -> dict:
     """Cluster-robust SEs over experiments (see CalibrationResult): {name: SE or
-    None}.  jac (n, p): whitened d(model)/du; r (n,): whitened residuals."""
+    None}.  jac (n, p): whitened d(model)/du; r (n,): whitened residuals; bread:
+    (J^T J)^-1 on the live coordinates (the plain covariance's, before s^2)."""
     out = {n_: None for n_ in PARAMETERS}
-    eids = []
-    for b in blocks:
-        eids += [b["eid"]] * b["y"].size
-    labels = {e: k for k, e in enumerate(dict.fromkeys(eids))}
-    cl = np.array([labels[e] for e in eids])
-    n_cl = len(labels)
-    if n_cl < 3 or not live.any():
+    eids = list(dict.fromkeys(b["eid"] for b in blocks))
+    if len(eids) < 3 or bread is None:
         return out
+    cl = np.concatenate([np.full(b["y"].size, eids.index(b["eid"])) for b in blocks])
+    n, p = jac.shape
     J = jac[:, live]
-    _, sv, vt = np.linalg.svd(J, full_matrices=False)
-    sv = np.maximum(sv, sv.max() * 1e-15)
-    bread = (vt.T / sv ** 2) @ vt                      # (J^T J)^-1 on the live coordinates
-    score = np.zeros((n_cl, J.shape[1]))
+    score = np.zeros((len(eids), J.shape[1]))
     np.add.at(score, cl, J * r[:, None])               # J_g^T r_g per experiment
-    meat = score.T @ score
-    factor = n_cl / (n_cl - 1) * (n - 1) / max(n - p, 1)
+    factor = len(eids) / (len(eids) - 1) * (n - 1) / max(n - p, 1)
     cov_u = np.zeros((p, p))
     idx = np.flatnonzero(live)
-    cov_u[np.ix_(idx, idx)] = factor * bread @ meat @ bread
+    cov_u[np.ix_(idx, idx)] = factor * bread @ (score.T @ score) @ bread
     cov = g @ cov_u @ g.T
     for i, name in enumerate(free):
-        if name not in unconstrained and name not in dead:
+        if name not in unconstrained:                  # dead parameters are in it too
             out[name] = float(math.sqrt(max(cov[i, i], 0.0)))
     return out
 
@@ -802,12 +796,13 @@ def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: b
     live = norms > NO_SENSITIVITY * max(float(norms.max()), 1e-300)
     s2 = 1.0 if absolute_sigma else chi2_red
     cov_u = np.full((p, p), np.nan)
+    bread = None
     if live.any():
         _, sv, vt = np.linalg.svd(jac[:, live], full_matrices=False)
         sv = np.maximum(sv, sv.max() * 1e-15)
-        sub = (vt.T / sv ** 2) @ vt * s2
+        bread = (vt.T / sv ** 2) @ vt                  # (J^T J)^-1 on the live coordinates
         idx = np.flatnonzero(live)
-        cov_u[np.ix_(idx, idx)] = sub
+        cov_u[np.ix_(idx, idx)] = bread * s2
     g = coords.dtheta_du(best)
     cov_l = np.where(np.isnan(cov_u), 0.0, cov_u)
     cov = g @ cov_l @ g.T
@@ -842,7 +837,7 @@ def calibrate(data, fixed=None, starts=None, material=None, *, absolute_sigma: b
     for i, name in enumerate(free):
         if name not in unconstrained:
             se[name] = float(se_all[i])
-    se_cl = _clustered_se(jac, r_best, blocks, live, g, free, unconstrained, dead, n, p)
+    se_cl = _clustered_se(jac, r_best, bread, blocks, live, g, free, unconstrained)
     at_bound = tuple(name for j, name in enumerate(free) if best[j] <= 1e-6 or best[j] >= 1 - 1e-6)
 
     # per-experiment outputs
