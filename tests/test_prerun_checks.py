@@ -5,6 +5,8 @@ SPH_COURANT_LIMIT, FE dt_safety * dt_scale > FE_STEP_LIMIT), walls overlapping
 the particles, a plane every particle lies behind.  After a divergence the
 DivergenceError keeps the core's where-and-when and adds the likely cause:
 time step, contact or material.  Small 64-125 particle beds; < 5 s."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -80,8 +82,15 @@ def test_time_step_cause_fixed_dt(tmp_path):
     hist = st.HistoryWriter(tmp_path / "h.h5", sim)
     sim.add_output(hist, every=1e-4)
     sim.advance(steps=20)
+    # a fixed step below the stable limit passes silently ...
+    sim.stepper.fixed_dt = 0.5 * sim.stable_dt()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.advance(steps=5)
+    # ... one above it is announced before the run diverges
     sim.stepper.fixed_dt = 50 * sim.stable_dt()
-    msg = _diverge(sim)
+    with pytest.warns(UserWarning, match=r"fixed_dt=.* 'snow' .* times its stable limit"):
+        msg = _diverge(sim)
     assert "t = " in msg and "particle id" in msg           # the core's where and when
     assert "likely cause: time step: fixed_dt=" in msg and "'snow'" in msg
     arrays, units, _ = st.read_history(tmp_path / "h.h5")  # output stays readable

@@ -895,6 +895,7 @@ class Simulation:
         while done < n_max and self.time < t_end:
             if self.stepper.fixed_dt > 0.0:
                 self._limits = self._limit_steps()
+                self._warn_fixed_dt_above_limits()
             self._snapshot = self._positions()
             try:
                 k = self.stepper.advance(min(record_every, n_max - done), t_end, record_every)
@@ -924,6 +925,25 @@ class Simulation:
             elif h.kind == "fem":
                 out[n] = h.core.stable_dt() / h.core.params.dt_safety * FE_STEP_LIMIT
         return out
+
+    def _warn_fixed_dt_above_limits(self) -> None:
+        """Warn (once per fixed_dt value and body) where fixed_dt gives a body a
+        step above its stable limit (``_limit_steps``).  A warning, not an
+        error: a fixed step above the limit is the documented way to probe a
+        bound (tests do), and the limit moves with the state; a run that then
+        diverges names fixed_dt as the likely cause."""
+        fixed = float(self.stepper.fixed_dt)
+        warned = self.__dict__.setdefault("_fixed_dt_warned", set())
+        clocks = self.stepper.clocks
+        for n, lim in self._limits.items():
+            step = fixed / max(1, clocks[self.bodies[n].index].forced_ratio)
+            if step > lim * (1.0 + 1e-9) and (fixed, n) not in warned:
+                warned.add((fixed, n))
+                warnings.warn(f"fixed_dt={fixed:.4g} s gives body {n!r} a step of {step:.4g} s, "
+                              f"{step / lim:.3g} times its stable limit {lim:.4g} s now: the run "
+                              "is expected to diverge (leave fixed_dt unset for the stable "
+                              "steps, or force a substep ratio with force_ratio)",
+                              UserWarning, stacklevel=3)
 
     def _positions(self) -> dict:
         """Positions now (copies) of the SPH and FE bodies, by name (SPH: with
