@@ -267,10 +267,15 @@ def test_thin_snow_brings_tire_pavement_contact(drive_cache, drive):
 @pytest.fixture(scope="session")
 def cohesion_drives(drive_cache):
     """The default drive at the two ends of the snow cohesion range, 0.5 and
-    6 kPa (VALIDATION.md C, Wong's Bekker rows B2)."""
+    6 kPa (VALIDATION.md C, Wong's Bekker rows B2), and at 20 kPa, beyond it:
+    over 0.5 -> 6 kPa the expected change in mu_L (Bekker: patch area x
+    delta c / F_z = 0.018 m^2 x 5.5 kPa / 4535 N = 0.02) is below the drive's
+    resolution (2 sqrt(SE1^2 + SE2^2) = 0.02-0.04), so the mu_L check takes
+    the wider span (docs/drive.md)."""
     from dataclasses import replace
     snow = DriveConfig().material
-    return {c: _run(DriveConfig(material=replace(snow, cohesion=c))) for c in (500.0, 6000.0)}
+    return {c: _run(DriveConfig(material=replace(snow, cohesion=c)))
+            for c in (500.0, 6000.0, 20000.0)}
 
 
 @pytest.mark.slow
@@ -283,16 +288,14 @@ def test_sinkage_falls_with_snow_cohesion(cohesion_drives):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="measured 2026-12-17 over the whole range c = 0.5 -> 6 kPa: mu_L "
-                          "0.215 +- 0.017 -> 0.212 +- 0.001 (1.5 kPa: 0.194 +- 0.009), no "
-                          "significant change, while the sinkage falls 46.9 -> 42.5 mm; "
-                          "see docs/drive.md", strict=False)
 def test_adhesion_responds_to_snow_cohesion_at_fixed_contact_friction(cohesion_drives):
-    # a traction that were only mu_contact F_z would not move with the snow
+    # a traction that were only mu_contact F_z would not move with the snow;
+    # a stronger snow shears at a higher stress between the lugs (Bekker's
+    # thrust A c + W tan phi), so mu_L rises
     from snowtire.stats import differs
-    a, b = (cohesion_drives[c].steady["adhesion"] for c in (500.0, 6000.0))
-    print("mu_L at c = 0.5 / 6 kPa:", a, b)
-    assert differs(a, b)
+    a, b = (cohesion_drives[c].steady["adhesion"] for c in (500.0, 20000.0))
+    print("mu_L at c = 0.5 / 6 / 20 kPa:", a, cohesion_drives[6000.0].steady["adhesion"], b)
+    assert b.mean > a.mean and differs(a, b)
 
 
 @pytest.mark.slow
