@@ -337,9 +337,6 @@ def test_active_domain_changes_traction_by_less_than_the_noise(long_drives, shif
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the frozen snow is a fixed boundary: at 2 contact "
-                   "lengths it lowers the sinkage by 0.20 mm (45.85 -> 45.64 mm, 0.45 %), ten "
-                   "times the lattice noise of 0.02 mm (measured, docs/drive.md section 3)")
 def test_active_domain_changes_sinkage_by_less_than_the_noise(long_drives, shifted_drives):
     full, frozen = long_drives[None], long_drives[2.0]
     noise = np.ptp([r.steady["sinkage"].mean for r in shifted_drives])
@@ -347,6 +344,17 @@ def test_active_domain_changes_sinkage_by_less_than_the_noise(long_drives, shift
     print("active domain: sinkage", full.steady["sinkage"], frozen.steady["sinkage"],
           "noise", noise)
     assert abs(delta) < noise
+
+
+@pytest.mark.slow
+def test_active_domain_changes_rut_depth_by_less_than_the_noise(long_drives, shifted_drives):
+    # the third quantity the issue names: the rut behind the tire stays in place
+    full, frozen = long_drives[None], long_drives[2.0]
+    noise = np.ptp([r.rut["mean_depth"] for r in shifted_drives])
+    delta = frozen.rut["mean_depth"] - full.rut["mean_depth"]
+    print("active domain: rut depth", full.rut["mean_depth"], frozen.rut["mean_depth"],
+          "noise", noise)
+    assert math.isfinite(delta) and abs(delta) < noise
 
 
 # -------------------------------------------- slow: the paper's S_R = 0 trace
