@@ -934,16 +934,30 @@ class Simulation:
         diverges names fixed_dt as the likely cause."""
         fixed = float(self.stepper.fixed_dt)
         warned = self.__dict__.setdefault("_fixed_dt_warned", set())
-        clocks = self.stepper.clocks
-        for n, lim in self._limits.items():
-            step = fixed / max(1, clocks[self.bodies[n].index].forced_ratio)
-            if step > lim * (1.0 + 1e-9) and (fixed, n) not in warned:
+        for n, overrun in self._fixed_dt_overruns(rel_tol=1e-9):
+            if (fixed, n) not in warned:
                 warned.add((fixed, n))
-                warnings.warn(f"fixed_dt={fixed:.4g} s gives body {n!r} a step of {step:.4g} s, "
-                              f"{step / lim:.3g} times its stable limit {lim:.4g} s now: the run "
-                              "is expected to diverge (leave fixed_dt unset for the stable "
-                              "steps, or force a substep ratio with force_ratio)",
-                              UserWarning, stacklevel=3)
+                warnings.warn(f"{overrun} now: the run is expected to diverge (leave fixed_dt "
+                              "unset for the stable steps, or force a substep ratio with "
+                              "force_ratio)", UserWarning, stacklevel=3)
+
+    def _fixed_dt_overruns(self, rel_tol: float = 0.0) -> list:
+        """[(body name, "fixed_dt=... gives body ... times its stable limit ...
+        s")] for each body whose step under fixed_dt (divided by its forced
+        substep ratio) exceeds its stable limit (``self._limits``) by more than
+        ``rel_tol``; empty without fixed_dt or limits."""
+        fixed = float(self.stepper.fixed_dt)
+        if fixed <= 0.0:
+            return []
+        clocks = self.stepper.clocks
+        out = []
+        for n, lim in getattr(self, "_limits", {}).items():
+            step = fixed / max(1, clocks[self.bodies[n].index].forced_ratio)
+            if step > lim * (1.0 + rel_tol):
+                out.append((n, f"fixed_dt={fixed:.4g} s gives body {n!r} a step of "
+                               f"{step:.4g} s, {step / lim:.3g} times its stable limit "
+                               f"{lim:.4g} s"))
+        return out
 
     def _positions(self) -> dict:
         """Positions now (copies) of the SPH and FE bodies, by name (SPH: with
@@ -966,7 +980,6 @@ class Simulation:
         return f"{msg}; likely cause: {cause}"
 
     def _divergence_cause(self, msg: str) -> str:
-        clocks = self.stepper.clocks
         m = _COLLAPSED_RE.search(msg)
         if m:
             who = m.group(1)
@@ -990,12 +1003,9 @@ class Simulation:
                 return (f"time step: dt_scale={scale!r} times dt_safety="
                         f"{h.core.params.dt_safety!r} of body {n!r} exceeds the element "
                         f"eigenvalue bound (limit {FE_STEP_LIMIT})")
-        if fixed > 0.0:
-            for n, lim in getattr(self, "_limits", {}).items():
-                step = fixed / max(1, clocks[self.bodies[n].index].forced_ratio)
-                if step > lim:
-                    return (f"time step: fixed_dt={fixed:.4g} s gives body {n!r} a step of "
-                            f"{step:.4g} s, {step / lim:.3g} times its stable limit {lim:.4g} s")
+        overruns = self._fixed_dt_overruns()
+        if overruns:
+            return f"time step: {overruns[0][1]}"
         where = self._locate(msg)
         pen = self._large_penetration()
         if where is None:
