@@ -31,6 +31,7 @@ from snowtire.stats import batch_means, interval_means
     ({"speed": -1.0}, "speed"), ({"pressure": -2e5}, "pressure"), ({"gap": -0.002}, "inside"),
     ({"depth": 0.005}, "depth"), ({"bed_length": 0.3}, "bed_length"),
     ({"slip_definition": "sideways"}, "slip_definition"), ({"tread": "knobbly"}, "tread"),
+    ({"run_out_time": -0.01}, "run_out_time"),
 ])
 def test_bad_drive_input_is_refused_naming_the_field(kw, field):
     with pytest.raises(InputError, match=field):
@@ -44,7 +45,8 @@ def test_cli_help_gives_every_option_a_unit(capsys):
     text = capsys.readouterr().out
     for opt, unit in [("--tread-height", "mm"), ("--load", "N"), ("--pressure", "kPa"),
                       ("--depth", "mm"), ("--slip", "-"), ("--speed", "m/s"),
-                      ("--resolution", "-"), ("--duration", "ms"), ("--spacing", "mm")]:
+                      ("--resolution", "-"), ("--duration", "ms"), ("--spacing", "mm"),
+                      ("--run-out", "ms"), ("--final-density", "kg/m^3")]:
         i = text.index(f"\n  {opt} ")          # the option's own help entry
         j = text.find("\n  --", i + 3)
         assert f"({unit}" in text[i:j], opt
@@ -56,6 +58,51 @@ def test_cli_bad_input_exits_with_a_message(capsys):
         main(["drive", "--slip", "1.0", "--no-progress"])
     assert e.value.code == 2
     assert "slip" in capsys.readouterr().err
+    for bad in ("300", "900"):     # not above 350 kg/m^3; beyond the cap's range
+        with pytest.raises(SystemExit) as e:
+            main(["drive", "--final-density", bad, "--no-progress"])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert "--final-density" in err and bad in err
+
+
+def test_run_out_needs_the_stopping_distance_and_leaves_the_steady_window():
+    from snowtire.drive import steady_window
+    base, ro = DriveConfig(), DriveConfig(run_out_time=0.05)
+    # a 1 - cos ramp-down over ramp_time covers v ramp_time / 2
+    assert ro.required_length() - base.required_length() == pytest.approx(
+        0.5 * base.speed * base.ramp_time, rel=1e-12)
+    short = DriveConfig(run_out_time=0.005)           # stops within the run-out
+    assert short.required_length() - base.required_length() == pytest.approx(
+        0.5 * base.speed * 0.005, rel=1e-12)
+    assert ro.duration == pytest.approx(base.duration + 0.05)
+    # the steady means never reach into the run-out
+    assert steady_window(ro, 0.1) == steady_window(base, 0.1)
+    assert steady_window(ro, 0.1)[1] == pytest.approx(base.duration)
+    with pytest.raises(InputError, match="bed_length"):
+        DriveConfig(run_out_time=0.05, bed_length=base.required_length())
+
+
+def test_densifying_snow_compacts_towards_the_final_density_on_the_locking_cap():
+    """densifying_snow(500) in confined compression: the plastic compaction
+    e_c follows the locking cap p = p_y e_c / (lambda - e_c) with lambda =
+    ln(500/350), so the plastic density 350 exp(e_c) approaches CRREL's
+    500 kg/m^3 (VALIDATION.md B3) and never passes it."""
+    from snowtire import densifying_snow
+    from snowtire.material_point import oedometer
+    from snowtire.materials import DENSIFYING_COMPACTION_PRESSURE as p_y
+    snow = densifying_snow(500.0)
+    lam = math.log(500.0 / snow.density)
+    r = oedometer(snow, 0.4, 400)
+    e_c = r.internal[:, 1]
+    p = -r.stress[:, :3].mean(axis=1)
+    on_cap = e_c > 0.05 * lam
+    assert on_cap.sum() > 300
+    assert np.allclose(p[on_cap], p_y * e_c[on_cap] / (lam - e_c[on_cap]), rtol=0.02)
+    rho_plastic = snow.density * np.exp(e_c)
+    assert rho_plastic.max() < 500.0 and rho_plastic[-1] > 480.0
+    with pytest.raises(InputError, match="final_density"):
+        densifying_snow(300.0)
 
 
 def test_slip_definitions_round_trip():
@@ -394,3 +441,52 @@ def test_rut_trace_at_zero_slip_stays_within_the_tread_height(zero_slip_trace):
     or approximately equal to the tread height" (17 mm)."""
     cfg, _, tr = zero_slip_trace
     assert 0.0 < tr["peak_to_trough"] <= 1.2 * cfg.tread_height    # "approximately equal"
+
+
+# ------------------- slow: the paper's S_R = 0 trace with a densifying snow
+@pytest.fixture(scope="session")
+def densifying_zero_slip_trace(drive_cache):
+    """The S_R = 0 drive on snow with the densification cap at CRREL's final
+    density (VALIDATION.md B3: 500 kg/m^3 under up to 210 kPa)."""
+    from snowtire import densifying_snow
+    from snowtire.drive import rut_trace
+    from snowtire.tire import paper_tread
+    cfg = DriveConfig(slip=0.0, material=densifying_snow())
+    res = _run(cfg)
+    n_pitch = paper_tread("radial", cfg.tread_height).pitch_count
+    pitch = 2.0 * math.pi * res.info["unloaded_radius"] / n_pitch
+    tr = rut_trace(res.rut, pitch)
+    print("S_R = 0 trace, densifying snow", tr, "mean rut depth", res.rut["mean_depth"])
+    return cfg, res, tr
+
+
+@pytest.mark.slow
+def test_rut_trace_at_zero_slip_on_densifying_snow_stays_within_the_tread_height(
+        densifying_zero_slip_trace):
+    """Paper section 4.1, Figs. 11-12, with the compaction a cap-less cone
+    lacks: snow that stiffens as it compacts holds the tread base near the
+    surface, so the lugs print marks of about their own height, one per pitch."""
+    cfg, res, tr = densifying_zero_slip_trace
+    assert 0.0 < tr["peak_to_trough"] <= 1.2 * cfg.tread_height    # "approximately equal"
+    length = tr["n_bins"] * (res.rut["profile"]["x"][0][1] - res.rut["profile"]["x"][0][0])
+    assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
+
+
+# ------------------------------------- slow: a settled rut at S_R = 0.2
+@pytest.mark.slow
+def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
+    """Without a run-out the snow thrown back by the lugs is still flowing
+    when the run ends; with one the rim stops, the snow lands, and the rut is
+    read at rest.  The settled rut is a depression no deeper than the snow."""
+    from snowtire.drive import RUT_SETTLED_FRACTION
+    cfg = DriveConfig(run_out_time=0.1)
+    res = _run(cfg)
+    ro = res.info["run_out"]
+    print("run-out", ro, "rut depth", res.rut["mean_depth"], "steady traction",
+          res.steady["net_traction"], "sinkage", res.steady["sinkage"])
+    assert ro["settled"] and res.rut["moving_fraction_steady"] < RUT_SETTLED_FRACTION
+    assert 0.0 < ro["time_s"] <= cfg.run_out_time + 1e-9
+    assert 0.0 < res.rut["mean_depth"] <= cfg.depth
+    # the rim has come to rest and the steady window closes before the run-out
+    assert abs(res.series["speed"][-1]) < 1e-9
+    assert res.steady["net_traction"].window[1] <= cfg.steady_end + 1e-12

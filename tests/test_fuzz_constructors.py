@@ -699,6 +699,7 @@ DRIVE_SPEC = {
     "settle_speed": num(0.5, 5.0, default=2.5),
     "ramp_time": num(0.005, 0.03, default=0.015),
     "steady_time": num(0.03, 0.1, default=0.06),
+    "run_out_time": num(0.0, 0.2, default=0.0),
     "gap": num(0.0, 0.005, default=0.001),
     "output_interval": num(1e-4, 1e-3, default=5e-4),
     "paraview_every": num(0.0, 0.05, default=0.01),
@@ -707,8 +708,8 @@ DRIVE_SPEC = {
 _DRIVE_FLOATS = ("tread_height", "pressure", "resolution", "mass_scaling_dt", "bulk_ratio",
                  "rim_mass", "suspension_damping", "load", "speed", "depth", "spacing", "width",
                  "lattice_shift", "behind", "ahead", "decay", "contact_stiffness", "settle_time",
-                 "settle_speed", "ramp_time", "steady_time", "gap", "output_interval",
-                 "paraview_every", "rolling_time")
+                 "settle_speed", "ramp_time", "steady_time", "run_out_time", "gap",
+                 "output_interval", "paraview_every", "rolling_time")
 
 
 def check_drive_fields(cfg, kw):
@@ -736,7 +737,8 @@ def check_drive_fields(cfg, kw):
     assert cfg.output_interval <= cfg.steady_time
     if cfg.slip is not None:
         assert (-1 < cfg.slip < 1) if cfg.slip_definition == "driving" else cfg.slip > -1
-    assert cfg.gap >= 0
+    assert cfg.gap >= 0 and cfg.run_out_time >= 0
+    assert cfg.stop_time <= cfg.run_out_time and cfg.duration >= cfg.steady_end
     if cfg.bed_length is not None:
         assert cfg.bed_length >= cfg.required_length() - 1e-9
     for v in (cfg.travel(), cfg.required_length(), cfg.duration):

@@ -8,7 +8,7 @@ from ._validate import InputError
 from .calibration.diagnosis import diagnose
 from .handles import BodyHandle, ContactHandle, Wall
 from .io import HistoryWriter, ParticleSeriesWriter, read_history
-from .materials import ElasticMaterial, SnowMaterial
+from .materials import ElasticMaterial, SnowMaterial, densifying_snow
 from .scene import Scene
 from .simulation import Simulation
 from .sph import (
@@ -32,7 +32,8 @@ def set_threads(n: int) -> None:
 
 
 __all__ = [
-    "DivergenceError", "InputError", "SnowMaterial", "ElasticMaterial", "SnowBed", "SPHSettings",
+    "DivergenceError", "InputError", "SnowMaterial", "ElasticMaterial", "densifying_snow",
+    "SnowBed", "SPHSettings",
     "Simulation", "Scene", "SnowView", "FEView", "RigidView", "Wall", "BodyHandle",
     "ContactHandle", "pavement", "HistoryWriter", "ParticleSeriesWriter", "read_history",
     "kernel_value", "kernel_dwdr", "lattice", "lattice_spacings", "road_bed", "material_point",

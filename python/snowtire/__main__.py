@@ -192,18 +192,23 @@ def drive(args) -> dict:
     import math
 
     from .drive import DriveConfig, run_drive
+    from .materials import SnowMaterial, densifying_snow
 
     slip = None if args.free_rolling else args.slip
-    cfg = DriveConfig(tread=args.tread, tread_height=args.tread_height * 1e-3, load=args.load,
+    material = densifying_snow(args.final_density) if args.final_density > 0 else SnowMaterial()
+    cfg = DriveConfig(material=material, tread=args.tread, tread_height=args.tread_height * 1e-3, load=args.load,
                       pressure=args.pressure * 1e3, depth=args.depth * 1e-3, slip=slip,
                       slip_definition=args.slip_definition, speed=args.speed,
                       resolution=args.resolution, spacing=args.spacing * 1e-3,
-                      steady_time=args.duration * 1e-3, radius=args.radius)
+                      steady_time=args.duration * 1e-3, radius=args.radius,
+                      run_out_time=args.run_out * 1e-3)
     cfg.validate()
     print(f"snowtire drive: 600-12 tire, {cfg.tread} tread {args.tread_height:g} mm, "
           f"{cfg.pressure / 1e3:g} kPa, load {cfg.load:g} N, {cfg.speed:g} m/s, "
           + (f"slip {cfg.slip:g} ({cfg.slip_definition})" if slip is not None else "free rolling")
-          + f"; snow {cfg.depth * 1e3:g} mm at {cfg.spacing * 1e3:g} mm spacing; "
+          + f"; snow {cfg.depth * 1e3:g} mm at {cfg.spacing * 1e3:g} mm spacing"
+          + (f", densifying to {args.final_density:g} kg/m^3" if args.final_density > 0 else "")
+          + "; "
           f"{cfg.duration * 1e3:g} ms simulated")
     r = run_drive(cfg, out=args.out, quiet=False, progress=not args.no_progress)
     st = r.steady
@@ -224,7 +229,14 @@ def drive(args) -> dict:
     line("sinkage", "sinkage", "mm", 1e3)
     line("adhesion coefficient mu_L", "adhesion", "-")
     line("rim torque", "rim_torque", "N m")
-    print(f"  {'rut depth':<26} {r.rut.get('mean_depth', float('nan')) * 1e3:10.4g} mm")
+    ro = info["run_out"]
+    rest = (f"at rest after a {ro['time_s'] * 1e3:.1f} ms run-out" if ro["settled"] else
+            f"{ro['moving_fraction_steady']:.0%} still moving after a {ro['time_s'] * 1e3:.1f} "
+            "ms run-out" if ro["settled"] is not None else
+            f"{r.rut.get('moving_fraction_steady', float('nan')):.0%} of it still moving "
+            "(--run-out lets it settle)")
+    print(f"  {'rut depth':<26} {r.rut.get('mean_depth', float('nan')) * 1e3:10.4g} mm   "
+          f"({rest})")
     print(f"  {'effective radius':<26} {info['radius'] * 1e3:10.4g} mm ({info['radius_kind']})")
     steps = ", ".join(f"{n} {info['steps'][n]} x {info['dt_s'][n]:.3g} s"
                       for n in info["steps"] if n != "pavement")
@@ -293,6 +305,16 @@ def _drive_parser(sub):
                    help="snow particle spacing (mm; the paper's bed is about 7)")
     p.add_argument("--duration", type=_positive("--duration", "ms"), default=d.steady_time * 1e3,
                    help="steady driving time (ms), after the settle and ramp phases")
+    p.add_argument("--run-out", type=_non_negative("--run-out", "ms"),
+                   default=d.run_out_time * 1e3,
+                   help="run-out after the steady phase (ms; 0: none): the rim is brought to "
+                        "rest and held while the thrown snow lands, so the rut is read at "
+                        "rest; ends early once the rut is settled")
+    p.add_argument("--final-density", type=_non_negative("--final-density", "kg/m^3"),
+                   default=0.0,
+                   help="snow with the densification cap, compacting up to this density "
+                        "(kg/m^3; 500 is CRREL's under tire pressures, VALIDATION B3); 0: the "
+                        "cap-less Drucker-Prager snow of the paper")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -304,6 +326,12 @@ def _check_drive(args) -> None:
                f"--resolution {args.resolution:g} would mesh the tire too finely")
     if args.depth < args.spacing:
         raise InputError(f"--depth {args.depth:g} mm is below one --spacing ({args.spacing:g} mm)")
+    if args.final_density > 0:
+        from .materials import densifying_snow
+        try:
+            densifying_snow(args.final_density)
+        except InputError as e:
+            raise InputError(f"--final-density {args.final_density:g} kg/m^3: {e}") from None
     if args.free_rolling:
         return
     s = args.slip

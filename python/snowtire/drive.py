@@ -32,7 +32,10 @@ Set-up (documented choices; docs/theory.md section 28):
   cached and reused), settle onto the snow under a load ramped up over
   ``settle_time`` (tire mass damping 250 1/s while at rest), ramp the forward
   speed and the spin together over ``ramp_time`` (smooth 1 - cos ramp), then
-  drive steadily for ``steady_time``.
+  drive steadily for ``steady_time``; optionally a run-out
+  (``run_out_time``): speed and spin ramped down together, the rim held at
+  rest under the load until the thrown snow has landed, so the rut is read
+  at rest (the steady means are taken before it).
 * Slip: driving S = 1 - v/(omega R) (default) or SAE S = (omega R - v)/v, R
   the effective rolling radius from a free-rolling run on bare pavement at the
   same load and pressure (``rolling_radius``, cached), or the unloaded radius.
@@ -95,6 +98,11 @@ SETTLE_HOLD = 0.3
 RUT_REST_SPEED = 0.5
 #: percentile of the particle heights in a rut bin taken as its top layer
 RUT_SURFACE_PERCENTILE = 90.0
+#: the run-out ends once the steady part of the rut has fewer than this
+#: share of its particles moving (faster than RUT_REST_SPEED)
+RUT_SETTLED_FRACTION = 0.05
+#: simulated time (s) between two settledness checks of the run-out
+RUN_OUT_CHECK_INTERVAL = 1.0e-3
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
@@ -133,7 +141,14 @@ class DriveConfig:
         snow-tire penetration treated as contact; None: one spacing),
         hold_contact_forces (evaluate the snow-tire pair once per snow step and
         hold its forces over the tire's substeps; False: at every tire substep).
-    Phases: settle_time, ramp_time, steady_time (s); settle_speed (m/s, the
+    Phases: settle_time, ramp_time, steady_time (s); run_out_time (s, 0: none):
+        after the steady phase the rim is brought to rest (speed and spin
+        ramped down together over ``ramp_time``, or the whole run-out if
+        shorter) and held there under the load while the thrown snow lands, so
+        that the rut is read at rest; the run-out ends early once the steady
+        part of the rut is settled (moving fraction below
+        RUT_SETTLED_FRACTION); the steady means are taken before it;
+        settle_speed (m/s, the
         rim's descent speed while the ground carries nothing; it slows in
         proportion as the ground takes the load); gap (m, initial clearance
         of the lug tips above the snow); output_interval (s).
@@ -177,6 +192,7 @@ class DriveConfig:
     settle_speed: float = 2.5
     ramp_time: float = 0.015
     steady_time: float = 0.06
+    run_out_time: float = 0.0
     gap: float = 0.001
     output_interval: float = 5.0e-4
     paraview_every: float = 0.01
@@ -300,6 +316,7 @@ class DriveConfig:
             raise InputError(f"output_interval {self.output_interval!r} s must not exceed "
                              f"steady_time ({self.steady_time!r} s): the steady means need "
                              f"records in the steady phase")
+        self.run_out_time = non_negative("run_out_time", self.run_out_time, "s")
         self.settle_speed = positive("settle_speed", self.settle_speed, "m/s")
         gap = number("gap", self.gap, "m")
         if not math.isfinite(gap):
@@ -322,8 +339,20 @@ class DriveConfig:
         return self
 
     def travel(self) -> float:
-        """Distance (m) the rim covers: half the ramp plus the steady phase."""
-        return self.speed * (0.5 * self.ramp_time + self.steady_time)
+        """Distance (m) the rim covers: half the ramp, the steady phase and
+        the stopping distance of the run-out (half its ramp-down)."""
+        return self.speed * (0.5 * self.ramp_time + self.steady_time
+                             + 0.5 * self.stop_time)
+
+    @property
+    def stop_time(self) -> float:
+        """Time (s) over which the run-out brings the rim to rest (0: no run-out)."""
+        return min(self.ramp_time, self.run_out_time)
+
+    @property
+    def steady_end(self) -> float:
+        """Time (s) at which the steady phase ends (inflation excluded)."""
+        return self.settle_time + self.ramp_time + self.steady_time
 
     def required_length(self) -> float:
         """Bed length (m) the travel needs (behind + travel + ahead)."""
@@ -331,8 +360,9 @@ class DriveConfig:
 
     @property
     def duration(self) -> float:
-        """Simulated time of the drive (s), inflation excluded."""
-        return self.settle_time + self.ramp_time + self.steady_time
+        """Longest simulated time of the drive (s), inflation excluded: the
+        phases and the whole run-out (which may end early once settled)."""
+        return self.steady_end + self.run_out_time
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -900,6 +930,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     omega_full = _spin(cfg, cfg.speed, radius)
     t_ramp0 = cfg.settle_time
     t_steady0 = cfg.settle_time + cfg.ramp_time
+    t_stop0 = cfg.steady_end
     t_end = cfg.duration
     rows: list[dict] = []
 
@@ -918,6 +949,8 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     released = False
     window = None
     n_frozen_max = 0
+    run_out = {"time_s": 0.0, "settled": None, "moving_fraction_steady": None}
+    next_check = t_stop0 + RUN_OUT_CHECK_INTERVAL
     while sim.time < t_end - 1e-12:
         t = sim.time
         if cfg.active_margin is not None:
@@ -932,6 +965,8 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
                 rim.release()
                 released = True
             s = _smooth((t - t_ramp0) / cfg.ramp_time) if t >= t_ramp0 else 0.0
+            if t >= t_stop0 - 1e-12:     # run-out: ramp down, then hold at rest
+                s = 1.0 - _smooth((t - t_stop0) / cfg.stop_time) if cfg.stop_time > 0 else 0.0
             free = cfg.slip is None and t >= t_steady0
             rim.set(cfg.speed * s, None if free else omega_full * s, 1.0)
         before = integrals()
@@ -953,13 +988,30 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
                 w.write(sim)
             next_pv += cfg.paraview_every
             t_out_wall += _time.perf_counter() - t0w
+        if cfg.run_out_time > 0 and sim.time >= next_check - 1e-12:
+            next_check += RUN_OUT_CHECK_INTERVAL
+            moving = rut_profile(sim, tire, cfg, geo).get("moving_fraction_steady", math.nan)
+            run_out.update(time_s=sim.time - t_stop0, moving_fraction_steady=moving,
+                           settled=bool(moving < RUT_SETTLED_FRACTION))
+            # settled once the rim is at rest (the ramp-down is over)
+            if run_out["settled"] and sim.time >= t_stop0 + cfg.stop_time - 1e-12:
+                if rows[-1]["time"] < sim.time - 1e-12:     # close the last interval
+                    cur = integrals()
+                    rows.append(_row(cfg, sim, tire, geo, radius, prev, cur))
+                    prev = cur
+                break
+    prog.update(prog.total)
     for r in rows:   # balance since the drive's start (the tire starts inflated)
         r["energy_residual"] = ((r["energy_total"] - rows[0]["energy_total"])
                                 - (r["external_work"] - rows[0]["external_work"]))
     series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS}
-    steady = _steady(cfg, series, radius, t_steady0, t_end)
+    steady = _steady(cfg, series, radius, t_steady0, t_stop0)
     rut = rut_profile(sim, tire, cfg, geo)
     info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
+    info["run_out"] = {**run_out, "run_out_time_s": cfg.run_out_time,
+                       "stop_time_s": cfg.stop_time,
+                       "settled_fraction_threshold": RUT_SETTLED_FRACTION,
+                       "rest_speed_m_s": RUT_REST_SPEED}
     info["active_domain"] = {
         "margin_contact_lengths": cfg.active_margin,
         "contact_length_estimate_m": _contact_length(cfg, geo["unloaded_radius"]),
@@ -1052,14 +1104,15 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
 def steady_window(cfg: DriveConfig, contact_length: float) -> tuple[float, float]:
     """(start, end) s of the steady window: from the transit of the front
     contact length ``contact_length`` (m) after the ramp (the patch then lies
-    on snow the ramp did not touch) to the end; it starts no earlier than the
+    on snow the ramp did not touch) to the end of the steady phase (a
+    run-out is never included); it starts no earlier than the
     last 70 % and no later than the last 50 % of the steady phase."""
     return _steady_window(_config(cfg), non_negative("contact_length", contact_length, "m"))
 
 
 def _steady_window(cfg, contact_length):
     t0 = cfg.settle_time + cfg.ramp_time
-    t1 = cfg.duration
+    t1 = cfg.steady_end
     start = max(t0 + contact_length / cfg.speed, t1 - 0.7 * cfg.steady_time)
     return min(start, t1 - 0.5 * cfg.steady_time), t1
 
@@ -1124,11 +1177,12 @@ def _lug_period(omega):
 def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
     t = series["time"]
     dt = np.diff(t, prepend=t[0] - cfg.output_interval)
-    omega = float(np.nanmean(series["spin"][t > t_steady0])) if np.any(t > t_steady0) else 1.0
+    steady = (t > t_steady0) & (t <= t_end + 1e-12)
+    omega = float(np.nanmean(series["spin"][steady])) if np.any(steady) else 1.0
     period = _lug_period(omega)
     # front contact length: about sqrt(2 R delta) (the half chord of a wheel
     # sunk by delta), delta the steady sinkage
-    sink = float(np.nanmean(series["sinkage"][t > t_steady0]))
+    sink = float(np.nanmean(series["sinkage"][steady]))
     lc = math.sqrt(2.0 * radius * max(sink, 1e-3))
     win = _steady_window(cfg, lc)
     out = {}

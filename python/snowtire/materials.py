@@ -219,3 +219,35 @@ class ElasticMaterial(_IsotropicElastic):
 
     def to_dict(self) -> dict:
         return {"type": "ElasticMaterial", **asdict(self)}
+
+
+#: CRREL's final density for shallow snow under contact pressures up to 210 kPa
+#: (VALIDATION.md B3: Richmond 1995, CRREL Report 95-7)
+CRREL_FINAL_DENSITY = 500.0
+#: pressure of half the compaction on the densification cap (Pa): the middle
+#: of the 10-100 kPa of settled snow (snowtire.mechanisms.CATALOGUE; an
+#: engineering choice)
+DENSIFYING_COMPACTION_PRESSURE = 30.0e3
+
+
+def densifying_snow(final_density: float = CRREL_FINAL_DENSITY,
+                    compaction_pressure: float = DENSIFYING_COMPACTION_PRESSURE,
+                    **fields) -> SnowMaterial:
+    """Drucker-Prager snow with the densification cap switched on, so that
+    compaction saturates at ``final_density`` (kg/m^3): the locking strain is
+    max_compaction = ln(final_density / density).  The default 500 kg/m^3 is
+    CRREL's final density under contact pressures up to 210 kPa (VALIDATION.md
+    B3), the tire's range; ``compaction_pressure`` (Pa) is the cap pressure of
+    half that compaction.  ``fields``: other SnowMaterial fields (density
+    defaults to 350 kg/m^3).  Raises InputError where final_density is not
+    above the density, or the compaction leaves the mechanism's range."""
+    base = SnowMaterial(**fields)
+    rho_f = positive("final_density", final_density, "kg/m^3")
+    if not rho_f > base.density:
+        raise InputError(f"final_density ({final_density!r} kg/m^3) must exceed the snow's "
+                         f"density ({base.density!r} kg/m^3): the cap only compacts")
+    p = positive("compaction_pressure", compaction_pressure, "Pa")
+    mech = dict(base.mechanisms.to_dict())
+    mech["densification"] = {"max_compaction": math.log(rho_f / base.density),
+                             "compaction_pressure_Pa": p}
+    return SnowMaterial(**{**fields, "mechanisms": mech})
