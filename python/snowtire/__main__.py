@@ -196,7 +196,8 @@ def drive(args) -> dict:
 
     slip = None if args.free_rolling else args.slip
     material = densifying_snow(args.final_density) if args.final_density > 0 else SnowMaterial()
-    cfg = DriveConfig(material=material, tread=args.tread, tread_height=args.tread_height * 1e-3, load=args.load,
+    cfg = DriveConfig(material=material, tread=args.tread,
+                      tread_height=args.tread_height * 1e-3, load=args.load,
                       pressure=args.pressure * 1e3, depth=args.depth * 1e-3, slip=slip,
                       slip_definition=args.slip_definition, speed=args.speed,
                       resolution=args.resolution, spacing=args.spacing * 1e-3,
