@@ -3,6 +3,7 @@
     python benchmarks/drive.py             # paper scale: default 600-12 mesh,
                                            # 7 mm spacing (~107,000 particles), 0.3 s
     python benchmarks/drive.py --reduced   # the README's `snowtire drive`
+    python benchmarks/drive.py --final-density 500   # on densifying snow
 
 Reports: wall time, steps and step per body, substep ratio, the time split
 (SPH / FE / contact / output, s), the FE share's thread scaling (a short
@@ -49,13 +50,23 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--reduced", action="store_true", help="the README drive instead")
     p.add_argument("--steady", type=float, default=None, help="steady time (s)")
+    p.add_argument("--final-density", type=float, default=0.0,
+                   help="snow with the densification cap up to this density (kg/m^3; "
+                        "snowtire.densifying_snow); 0: the paper's cap-less snow")
+    p.add_argument("--run-out", type=float, default=0.0,
+                   help="run-out after the steady phase (s; 0: none): the rut is read at rest")
     args = p.parse_args()
     warnings.simplefilter("ignore")
+    from snowtire import densifying_snow
     from snowtire.drive import DriveConfig, rolling_radius, run_drive
 
     cfg = DriveConfig() if args.reduced else DriveConfig.paper()
     if args.steady is not None:
         cfg = replace(cfg, steady_time=args.steady)
+    if args.final_density > 0:
+        cfg = replace(cfg, material=densifying_snow(args.final_density))
+    if args.run_out > 0:
+        cfg = replace(cfg, run_out_time=args.run_out)   # refused if the bed is too short
     t0 = time.perf_counter()
     rolling_radius(cfg, roll_time=cfg.rolling_time)
     setup = time.perf_counter() - t0
@@ -71,9 +82,14 @@ def main() -> None:
         "time_split_s": info["time_split_s"],
         "particle_steps_per_s": info["particles"] * info["steps"]["snow"]
         / max(info["time_split_s"]["sph"], 1e-9),
+        "snow": cfg.material.to_dict(),
         "steady": {k: {"mean": st[k].mean, "se": st[k].se}
                    for k in ("net_traction", "sinkage", "adhesion", "vertical_force")},
-        "units": {"net_traction": "N", "sinkage": "m", "adhesion": "-", "vertical_force": "N"},
+        "rut": {"mean_depth": res.rut["mean_depth"],
+                "moving_fraction_steady": res.rut["moving_fraction_steady"],
+                "run_out": info["run_out"]},
+        "units": {"net_traction": "N", "sinkage": "m", "adhesion": "-", "vertical_force": "N",
+                  "mean_depth": "m"},
         "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "fe_thread_scaling": fe_thread_scaling(cfg),
     }

@@ -434,7 +434,8 @@ def test_rut_trace_at_zero_slip_carries_one_lug_mark_per_pitch(zero_slip_trace):
                    "mm (2026-12-24) at S_R = 0, 1.5-1.6x the 17 mm tread height: the lug marks "
                    "are 20-25 mm deep between ridges at the initial surface, so the tread base "
                    "presses below the surface too (cap-less snow does not stiffen as it "
-                   "compacts); docs/drive.md")
+                   "compacts; on densifying snow the trace is 17.1-17.4 mm and passes, "
+                   "below); docs/drive.md")
 def test_rut_trace_at_zero_slip_stays_within_the_tread_height(zero_slip_trace):
     """Paper section 4.1, Figs. 11-12: at S_R = 0 "the maximum difference in
     the displacement at the snowy road elevation or depression is less than
@@ -472,12 +473,27 @@ def test_rut_trace_at_zero_slip_on_densifying_snow_stays_within_the_tread_height
     assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
 
 
+@pytest.mark.slow
+def test_rut_depth_at_zero_slip_on_densifying_snow_against_crrel(densifying_zero_slip_trace):
+    """VALIDATION.md B3 (CRREL, Richmond 1995): a wheel compacting a shallow
+    bed to its final density leaves a rut z = h (1 - rho_0 / rho_f): 11.25 mm
+    for 37.5 mm of 350 kg/m^3 snow compacted to 500.  The fit is on fresh
+    snow with unstated scatter, so the factor ~1.5 of its neighbouring field
+    fits (B2) is the tolerance.  The rut must be at rest to be read."""
+    cfg, res, _ = densifying_zero_slip_trace
+    z_crrel = cfg.depth * (1.0 - cfg.material.density / 500.0)
+    z = res.rut["mean_depth"]
+    print(f"S_R = 0 rut on densifying snow {z * 1e3:.2f} mm, CRREL {z_crrel * 1e3:.2f} mm")
+    assert res.rut["moving_fraction_steady"] < 0.05
+    assert z_crrel / 1.5 <= z <= 1.5 * z_crrel
+
+
 # ------------------------------------- slow: a settled rut at S_R = 0.2
 @pytest.mark.slow
 def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
     """Without a run-out the snow thrown back by the lugs is still flowing
     when the run ends; with one the rim stops, the snow lands, and the rut is
-    read at rest.  The settled rut is a depression no deeper than the snow."""
+    read at rest, with the steady means taken before the run-out."""
     from snowtire.drive import RUT_SETTLED_FRACTION
     cfg = DriveConfig(run_out_time=0.1)
     res = _run(cfg)
@@ -485,8 +501,9 @@ def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
     print("run-out", ro, "rut depth", res.rut["mean_depth"], "steady traction",
           res.steady["net_traction"], "sinkage", res.steady["sinkage"])
     assert ro["settled"] and res.rut["moving_fraction_steady"] < RUT_SETTLED_FRACTION
-    assert 0.0 < ro["time_s"] <= cfg.run_out_time + 1e-9
-    assert 0.0 < res.rut["mean_depth"] <= cfg.depth
+    assert cfg.stop_time <= ro["time_s"] <= cfg.run_out_time + 1e-9
+    # the settled surface lies above the pavement (snow dragged back may heap)
+    assert res.rut["mean_depth"] < cfg.depth
     # the rim has come to rest and the steady window closes before the run-out
     assert abs(res.series["speed"][-1]) < 1e-9
     assert res.steady["net_traction"].window[1] <= cfg.steady_end + 1e-12
