@@ -170,6 +170,30 @@ def polished_drive(drive_cache):
     return cfg, _run(cfg)
 
 
+def test_rut_profile_of_an_untouched_bed_is_flat_and_a_cleared_bin_reads_the_floor(
+        drive_cache):
+    """Before the tire moves the bed's top layer is the initial surface, so
+    the rut depth is zero to round-off; a bin with its track-centre snow
+    removed reads the whole snow depth (the pavement), not a gap."""
+    from snowtire.drive import build_drive, rut_profile
+    cfg = DriveConfig(behind=0.4)          # bins from x0 to half a radius behind the axle
+    sim, tire, _, geo = build_drive(cfg)
+    rut = rut_profile(sim, tire, cfg, geo)
+    x, depth = rut["profile"]["x"][0], rut["profile"]["rut_depth"][0]
+    assert len(x) >= 20 and np.allclose(depth, 0.0, atol=1e-9)
+    pos = np.asarray(sim.snow.positions)
+    half = 0.25 * tire.mesh.construction.tread_width
+    k = len(x) // 2
+    cleared = (np.abs(pos[:, 0] - x[k]) < 0.5 * cfg.spacing) & (np.abs(pos[:, 1]) < half)
+    assert cleared.any()
+    pos[cleared, 1] = 2.0 * half                   # moved out of the track centre
+    rut = rut_profile(sim, tire, cfg, geo)
+    depth = rut["profile"]["rut_depth"][0]
+    assert depth[k] == pytest.approx(cfg.depth, rel=1e-9)
+    assert np.allclose(np.delete(depth, k), 0.0, atol=1e-9)
+    assert rut["profile"]["moving_fraction"][0][k] == 0.0
+
+
 def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):
     cfg, res, _ = drive
     st = res.steady

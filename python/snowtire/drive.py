@@ -993,8 +993,10 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
             moving = rut_profile(sim, tire, cfg, geo).get("moving_fraction_steady", math.nan)
             run_out.update(time_s=sim.time - t_stop0, moving_fraction_steady=moving,
                            settled=bool(moving < RUT_SETTLED_FRACTION))
-            # settled once the rim is at rest (the ramp-down is over)
-            if run_out["settled"] and sim.time >= t_stop0 + cfg.stop_time - 1e-12:
+            # settled, and the rim at rest (the last control chunk began
+            # after the ramp-down)
+            if run_out["settled"] and (sim.time - CONTROL_INTERVAL
+                                       >= t_stop0 + cfg.stop_time - 1e-12):
                 if rows[-1]["time"] < sim.time - 1e-12:     # close the last interval
                     cur = integrals()
                     rows.append(_row(cfg, sim, tire, geo, radius, prev, cur))
@@ -1201,7 +1203,8 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
       of >= 4 layers holds the top quarter of its particles; a percentile,
       unlike the highest particle, ignores the few particles the lugs throw
       up and that are still in flight);
-    * rut_depth (m): the initial top minus that; negative where snow piled up;
+    * rut_depth (m): the initial top minus that; negative where snow piled up
+      (a bin the tire cleared of snow reads the bed floor, geo["z_bottom"]);
     * displacement_x (m): mean x displacement of the particles above the
       percentile height minus half a layer;
     * moving_fraction (-): the share of the bin's particles faster than
@@ -1211,7 +1214,8 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     driving; moving_fraction_steady the same for the moving share.
 
     sim: the drive's Simulation (with snow), tire: its FETire, cfg: its
-    DriveConfig, geo: build_drive's geometry dict (x0, z_top, unloaded_radius)."""
+    DriveConfig, geo: build_drive's geometry dict (x0, z_top, unloaded_radius;
+    z_bottom, the bed floor, defaults to z_top - depth)."""
     from .tire import FETire
 
     instance("sim", sim, Simulation)
@@ -1252,9 +1256,12 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
         if zk.size:
             top[k] = np.percentile(zk, RUT_SURFACE_PERCENTILE)
     count = np.bincount(bb, minlength=nb)
+    # a bin with no particle left is cleared down to the pavement: its
+    # surface is the bed floor (and nothing in it moves)
     moving_fraction = np.where(count > 0, np.bincount(bb, moving, minlength=nb)
-                               / np.maximum(count, 1), np.nan)
-    surface = top + 0.5 * dz
+                               / np.maximum(count, 1), 0.0)
+    floor = finite("geo['z_bottom']", geo.get("z_bottom", geo["z_top"] - cfg.depth), "m")
+    surface = np.where(count > 0, top + 0.5 * dz, floor)
     depth = geo["z_top"] - surface
     disp = np.full(nb, np.nan)
     if ref is not None:
