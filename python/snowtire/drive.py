@@ -1202,7 +1202,9 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
       particle heights in the bin plus half a layer (the top layer of a bed
       of >= 4 layers holds the top quarter of its particles; a percentile,
       unlike the highest particle, ignores the few particles the lugs throw
-      up and that are still in flight);
+      up and that are still in flight); where the bin holds particles at
+      rest (not faster than RUT_REST_SPEED), from those alone, so that a
+      nearly cleared bin is not read from a particle in flight;
     * rut_depth (m): the initial top minus that; negative where snow piled up
       (a bin the tire cleared of snow reads the bed floor, geo["z_bottom"]);
     * displacement_x (m): mean x displacement of the particles above the
@@ -1252,7 +1254,11 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     order = np.argsort(bb, kind="stable")
     starts = np.searchsorted(bb[order], np.arange(nb + 1))
     for k in range(nb):
-        zk = zsel[order[starts[k]:starts[k + 1]]]
+        members = order[starts[k]:starts[k + 1]]
+        # particles in flight are not the surface: where a bin holds snow at
+        # rest, its surface is read from that snow alone
+        resting = members[moving[members] == 0.0]
+        zk = zsel[resting if resting.size else members]
         if zk.size:
             top[k] = np.percentile(zk, RUT_SURFACE_PERCENTILE)
     count = np.bincount(bb, minlength=nb)
@@ -1363,6 +1369,13 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
     z = np.asarray(sim.snow.positions)[:, 2]
     dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
     info["particles_below_pavement"] = int(np.sum(z < geo["z_bottom"] - 0.5 * dz))
+    # snow thrown up: the highest particle above the initial surface and the
+    # fastest particle at the end (a squeeze between tire and pavement shows
+    # here first)
+    speed = np.linalg.norm(np.asarray(sim.snow.velocities), axis=1)
+    info["highest_particle_above_surface_m"] = float(z.max() - geo["z_top"])
+    info["fastest_particle_m_s"] = float(speed.max()) if speed.size else 0.0
+    info["particles_in_flight"] = int(np.sum(speed > RUT_REST_SPEED))
     st = sim.contacts["snow_tire"].core
     n_in, deepest, _, _ = st.overlap(st.params.law.contact_distance)
     info["particles_inside_tire"] = int(n_in)
