@@ -232,6 +232,20 @@ def test_no_particle_passes_through_the_pavement_or_the_tire(drive):
     assert res.info["particles_inside_tire"] == 0
 
 
+def test_no_snow_particle_approaches_the_wave_speed(drive):
+    """The tire drives the snow at a few m/s (tread slip 2.1 m/s at S_R = 0.2);
+    no particle of the default drive reaches half the snow's p-wave speed
+    (126 m/s), the level at which the drive reports a numerical jet."""
+    from snowtire.drive import JET_WARNING_FRACTION
+    _, res, _ = drive
+    fp = res.info["fastest_particle"]
+    print("fastest snow particle", fp)
+    assert fp["snow_wave_speed_m_s"] == pytest.approx(
+        math.sqrt((5e6 / (3 * 0.6) + 4 / 3 * 5e6 / 2.4) / 350.0), rel=1e-12)
+    assert 0.0 < fp["speed_m_s"] < JET_WARNING_FRACTION * fp["snow_wave_speed_m_s"]
+    assert np.max(res.series["snow_max_speed"]) == pytest.approx(fp["speed_m_s"])
+
+
 def test_results_file_has_units_and_reads_back(drive):
     from snowtire import read_history
     cfg, res, out = drive
@@ -491,7 +505,10 @@ def test_rut_trace_at_zero_slip_on_densifying_snow_stays_within_the_tread_height
     """Paper section 4.1, Figs. 11-12, with the compaction a cap-less cone
     lacks: snow that stiffens as it compacts holds the tread base near the
     surface, so the lugs print marks of about their own height, one per pitch."""
+    from snowtire.drive import JET_WARNING_FRACTION
     cfg, res, tr = densifying_zero_slip_trace
+    fp = res.info["fastest_particle"]       # no numerical jet behind the trace
+    assert fp["speed_m_s"] < JET_WARNING_FRACTION * fp["snow_wave_speed_m_s"], fp
     assert 0.0 < tr["peak_to_trough"] <= 1.2 * cfg.tread_height    # "approximately equal"
     length = tr["n_bins"] * (res.rut["profile"]["x"][0][1] - res.rut["profile"]["x"][0][0])
     assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
@@ -518,10 +535,12 @@ def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
     """Without a run-out the snow thrown back by the lugs is still flowing
     when the run ends; with one the rim stops, the snow lands, and the rut is
     read at rest, with the steady means taken before the run-out."""
-    from snowtire.drive import RUT_SETTLED_FRACTION
+    from snowtire.drive import JET_WARNING_FRACTION, RUT_SETTLED_FRACTION
     cfg = DriveConfig(run_out_time=0.1)
     res = _run(cfg)
     ro = res.info["run_out"]
+    fp = res.info["fastest_particle"]
+    assert fp["speed_m_s"] < JET_WARNING_FRACTION * fp["snow_wave_speed_m_s"], fp
     print("run-out", ro, "rut depth", res.rut["mean_depth"], "steady traction",
           res.steady["net_traction"], "sinkage", res.steady["sinkage"])
     assert ro["settled"] and res.rut["moving_fraction_steady"] < RUT_SETTLED_FRACTION

@@ -103,6 +103,10 @@ RUT_SURFACE_PERCENTILE = 90.0
 RUT_SETTLED_FRACTION = 0.05
 #: simulated time (s) between two settledness checks of the run-out
 RUN_OUT_CHECK_INTERVAL = 1.0e-3
+#: a snow particle faster than this share of the snow's wave speed is
+#: reported as a numerical jet (the drive warns): the tire moves the snow at
+#: a few m/s, and SPH wave speeds are 100-150 m/s
+JET_WARNING_FRACTION = 0.5
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
@@ -696,7 +700,7 @@ SERIES_UNITS = {
     "contact_friction_dissipation": "J", "contact_damping_dissipation": "J",
     "contact_stored_energy": "J", "snow_frozen_kinetic": "J", "snow_frozen_boundary_work": "J",
     "frozen_particles": "-", "external_work": "J", "energy_total": "J",
-    "energy_residual": "J",
+    "energy_residual": "J", "snow_max_speed": "m/s",
 }
 #: series averaged in the steady window
 STEADY = ("net_traction", "gross_traction", "motion_resistance", "vertical_force",
@@ -1019,6 +1023,18 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
         "contact_length_estimate_m": _contact_length(cfg, geo["unloaded_radius"]),
         "frozen_particles_max": int(n_frozen_max), "frozen_particles_end": sim.snow.n_frozen,
         "window_end_m": list(window) if window is not None else None}
+    vmax = series["snow_max_speed"]
+    k = int(np.argmax(vmax)) if len(vmax) else 0
+    c_snow = cfg.material.p_wave_speed()
+    info["fastest_particle"] = {"speed_m_s": float(vmax[k]) if len(vmax) else 0.0,
+                                "time_s": float(series["time"][k]) if len(vmax) else 0.0,
+                                "snow_wave_speed_m_s": c_snow}
+    if len(vmax) and vmax[k] > JET_WARNING_FRACTION * c_snow:
+        warnings.warn(f"a snow particle moved at {vmax[k]:.3g} m/s at t = "
+                      f"{series['time'][k]:.4g} s, {vmax[k] / c_snow:.2f} x the snow's wave "
+                      f"speed {c_snow:.3g} m/s: a numerical jet (a particle squeezed between "
+                      f"penalty contacts); the steady figures may be affected "
+                      f"(series['snow_max_speed'])", stacklevel=2)
     w_ext = series["external_work"] - series["external_work"][0]
     scale = float(np.max(np.abs(w_ext))) if len(w_ext) else 0.0
     info["energy_balance"] = {
@@ -1096,6 +1112,11 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         "snow_frozen_kinetic": e_s["frozen_kinetic"],
         "snow_frozen_boundary_work": e_s["frozen_boundary_work"],
         "frozen_particles": sim.snow.n_frozen,
+        # the fastest snow particle at the record (a point value): the lugs
+        # throw snow at a few m/s; one near the snow's sound speed is a
+        # numerical jet (see run_drive's warning)
+        "snow_max_speed": float(np.sqrt(np.max(np.sum(np.asarray(sim.snow.velocities) ** 2,
+                                                      axis=1)))) if sim.snow.n else 0.0,
         "energy_total": (e_t["kinetic"] + e_t["internal"] + e_t["hourglass"] + e_t["damping"]
                          + e_s["kinetic"] + e_s["elastic"] + e_s["plastic"] + e_s["viscous"]
                          + e_s["frozen_kinetic"]
@@ -1369,12 +1390,10 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
     z = np.asarray(sim.snow.positions)[:, 2]
     dz = cfg.depth / max(1, round(cfg.depth / cfg.spacing))
     info["particles_below_pavement"] = int(np.sum(z < geo["z_bottom"] - 0.5 * dz))
-    # snow thrown up: the highest particle above the initial surface and the
-    # fastest particle at the end (a squeeze between tire and pavement shows
-    # here first)
+    # snow thrown up: the highest particle above the initial surface, and the
+    # particles still faster than the rest speed at the end
     speed = np.linalg.norm(np.asarray(sim.snow.velocities), axis=1)
     info["highest_particle_above_surface_m"] = float(z.max() - geo["z_top"])
-    info["fastest_particle_m_s"] = float(speed.max()) if speed.size else 0.0
     info["particles_in_flight"] = int(np.sum(speed > RUT_REST_SPEED))
     st = sim.contacts["snow_tire"].core
     n_in, deepest, _, _ = st.overlap(st.params.law.contact_distance)
