@@ -234,8 +234,9 @@ def test_no_particle_passes_through_the_pavement_or_the_tire(drive):
 
 def test_no_snow_particle_approaches_the_wave_speed(drive):
     """The tire drives the snow at a few m/s (tread slip 2.1 m/s at S_R = 0.2);
-    no particle of the default drive reaches half the snow's p-wave speed
-    (126 m/s), the level at which the drive reports a numerical jet."""
+    no particle of the default drive outruns the snow's p-wave speed (126
+    m/s), the level at which the drive reports a numerical jet (measured:
+    56 m/s, a bottom-layer particle squeezed under a lug; docs/drive.md)."""
     from snowtire.drive import JET_WARNING_FRACTION
     _, res, _ = drive
     fp = res.info["fastest_particle"]

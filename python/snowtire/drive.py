@@ -103,10 +103,11 @@ RUT_SURFACE_PERCENTILE = 90.0
 RUT_SETTLED_FRACTION = 0.05
 #: simulated time (s) between two settledness checks of the run-out
 RUN_OUT_CHECK_INTERVAL = 1.0e-3
-#: a snow particle faster than this share of the snow's wave speed is
+#: a snow particle faster than this share of the snow's p-wave speed is
 #: reported as a numerical jet (the drive warns): the tire moves the snow at
-#: a few m/s, and SPH wave speeds are 100-150 m/s
-JET_WARNING_FRACTION = 0.5
+#: a few m/s, and no physical particle outruns the snow's waves (the reduced
+#: default drive's fastest particle, a squeezed one, reaches 0.45 of it)
+JET_WARNING_FRACTION = 1.0
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
