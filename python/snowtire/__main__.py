@@ -209,8 +209,8 @@ def drive(args) -> dict:
           + (f"slip {cfg.slip:g} ({cfg.slip_definition})" if slip is not None else "free rolling")
           + f"; snow {cfg.depth * 1e3:g} mm at {cfg.spacing * 1e3:g} mm spacing"
           + (f", densifying to {args.final_density:g} kg/m^3" if args.final_density > 0 else "")
-          + "; "
-          f"{cfg.duration * 1e3:g} ms simulated")
+          + "; " + ("up to " if cfg.run_out_time > 0 else "")
+          + f"{cfg.duration * 1e3:g} ms simulated")
     r = run_drive(cfg, out=args.out, quiet=False, progress=not args.no_progress)
     st = r.steady
     info = r.info
