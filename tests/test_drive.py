@@ -192,6 +192,14 @@ def test_rut_profile_of_an_untouched_bed_is_flat_and_a_cleared_bin_reads_the_flo
     assert depth[k] == pytest.approx(cfg.depth, rel=1e-9)
     assert np.allclose(np.delete(depth, k), 0.0, atol=1e-9)
     assert rut["profile"]["moving_fraction"][0][k] == 0.0
+    # a particle in flight over the cleared bin (detached from the snow by
+    # more than two spacings) is not its surface; one resting on the floor is
+    fly = np.flatnonzero(cleared)[:2]
+    pos[fly[0], 1], pos[fly[0], 2] = 0.0, geo["z_top"] + 0.5
+    layer = cfg.depth / round(cfg.depth / cfg.spacing)     # the bed's layer thickness
+    pos[fly[1], 1], pos[fly[1], 2] = 0.0, geo["z_bottom"] + 0.5 * layer
+    depth = rut_profile(sim, tire, cfg, geo)["profile"]["rut_depth"][0]
+    assert depth[k] == pytest.approx(cfg.depth - layer, rel=1e-9)   # one layer left
 
 
 def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):

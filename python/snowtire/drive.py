@@ -97,7 +97,11 @@ SETTLE_HOLD = 0.3
 #: particles faster than this (m/s) count as still moving in the rut report
 RUT_REST_SPEED = 0.5
 #: percentile of the particle heights in a rut bin taken as its top layer
+#: (of the particles attached to the snow: see RUT_DETACHED_GAP)
 RUT_SURFACE_PERCENTILE = 90.0
+#: a particle more than this many spacings above the next lower one in its
+#: rut bin is detached from the snow (in flight) and not read as its surface
+RUT_DETACHED_GAP = 2.0
 #: the run-out ends once the steady part of the rut has fewer than this
 #: share of its particles moving (faster than RUT_REST_SPEED)
 RUT_SETTLED_FRACTION = 0.05
@@ -1224,9 +1228,9 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
       particle heights in the bin plus half a layer (the top layer of a bed
       of >= 4 layers holds the top quarter of its particles; a percentile,
       unlike the highest particle, ignores the few particles the lugs throw
-      up and that are still in flight); where the bin holds particles at
-      rest (not faster than RUT_REST_SPEED), from those alone, so that a
-      nearly cleared bin is not read from a particle in flight;
+      up and that are still in flight), of the particles still attached to
+      the snow: those above a vertical gap of more than RUT_DETACHED_GAP
+      spacings are in flight, so a nearly cleared bin is not read from them;
     * rut_depth (m): the initial top minus that; negative where snow piled up
       (a bin the tire cleared of snow reads the bed floor, geo["z_bottom"]);
     * displacement_x (m): mean x displacement of the particles above the
@@ -1276,12 +1280,14 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     order = np.argsort(bb, kind="stable")
     starts = np.searchsorted(bb[order], np.arange(nb + 1))
     for k in range(nb):
-        members = order[starts[k]:starts[k + 1]]
-        # particles in flight are not the surface: where a bin holds snow at
-        # rest, its surface is read from that snow alone
-        resting = members[moving[members] == 0.0]
-        zk = zsel[resting if resting.size else members]
+        zk = np.sort(zsel[order[starts[k]:starts[k + 1]]])
         if zk.size:
+            # particles detached from the snow (more than RUT_DETACHED_GAP
+            # spacings above the particle below them) are in flight, not
+            # the surface: a nearly cleared bin is not read from them
+            gap = np.flatnonzero(np.diff(zk) > RUT_DETACHED_GAP * cfg.spacing)
+            if gap.size:
+                zk = zk[:gap[0] + 1]
             top[k] = np.percentile(zk, RUT_SURFACE_PERCENTILE)
     count = np.bincount(bb, minlength=nb)
     # a bin with no particle left is cleared down to the pavement: its
