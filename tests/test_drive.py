@@ -452,28 +452,37 @@ def test_active_domain_changes_rut_depth_by_less_than_the_noise(long_drives, shi
 
 
 # -------------------------------------------- slow: the paper's S_R = 0 trace
-@pytest.fixture(scope="session")
-def zero_slip_trace(drive_cache):
-    """The S_R = 0 drive of paper section 4.1 (Figs. 11-12) and its rut trace."""
+def _zero_slip_trace(cfg, label):
+    """Run the S_R = 0 drive ``cfg``: (cfg, result, its rut trace at the lug pitch)."""
     from snowtire.drive import rut_trace
     from snowtire.tire import paper_tread
-    cfg = DriveConfig(slip=0.0)
     res = _run(cfg)
     n_pitch = paper_tread("radial", cfg.tread_height).pitch_count
     pitch = 2.0 * math.pi * res.info["unloaded_radius"] / n_pitch
     tr = rut_trace(res.rut, pitch)
-    print("S_R = 0 trace", tr, "mean rut depth", res.rut["mean_depth"])
+    print(f"S_R = 0 trace{label}", tr, "mean rut depth", res.rut["mean_depth"])
     return cfg, res, tr
+
+
+def _assert_one_mark_per_pitch(res, tr):
+    """The surface varies most at the lug pitch, within the resolution 1/L of
+    the Fourier transform over the trace's length L."""
+    length = tr["n_bins"] * (res.rut["profile"]["x"][0][1] - res.rut["profile"]["x"][0][0])
+    assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
+
+
+@pytest.fixture(scope="session")
+def zero_slip_trace(drive_cache):
+    """The S_R = 0 drive of paper section 4.1 (Figs. 11-12) and its rut trace."""
+    return _zero_slip_trace(DriveConfig(slip=0.0), "")
 
 
 @pytest.mark.slow
 def test_rut_trace_at_zero_slip_carries_one_lug_mark_per_pitch(zero_slip_trace):
-    """The lugs print the trace: the surface varies most at the lug pitch
-    (within the resolution 1/L of the Fourier transform over the length L)."""
+    """The lugs print the trace: one mark per lug pitch."""
     _, res, tr = zero_slip_trace
     assert tr["n_bins"] >= 20
-    length = tr["n_bins"] * (res.rut["profile"]["x"][0][1] - res.rut["profile"]["x"][0][0])
-    assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
+    _assert_one_mark_per_pitch(res, tr)
 
 
 @pytest.mark.slow
@@ -497,15 +506,8 @@ def densifying_zero_slip_trace(drive_cache):
     """The S_R = 0 drive on snow with the densification cap at CRREL's final
     density (VALIDATION.md B3: 500 kg/m^3 under up to 210 kPa)."""
     from snowtire import densifying_snow
-    from snowtire.drive import rut_trace
-    from snowtire.tire import paper_tread
-    cfg = DriveConfig(slip=0.0, material=densifying_snow())
-    res = _run(cfg)
-    n_pitch = paper_tread("radial", cfg.tread_height).pitch_count
-    pitch = 2.0 * math.pi * res.info["unloaded_radius"] / n_pitch
-    tr = rut_trace(res.rut, pitch)
-    print("S_R = 0 trace, densifying snow", tr, "mean rut depth", res.rut["mean_depth"])
-    return cfg, res, tr
+    return _zero_slip_trace(DriveConfig(slip=0.0, material=densifying_snow()),
+                            ", densifying snow")
 
 
 @pytest.mark.slow
@@ -519,8 +521,7 @@ def test_rut_trace_at_zero_slip_on_densifying_snow_stays_within_the_tread_height
     fp = res.info["fastest_particle"]       # no numerical jet behind the trace
     assert fp["speed_m_s"] < JET_WARNING_FRACTION * fp["snow_wave_speed_m_s"], fp
     assert 0.0 < tr["peak_to_trough"] <= 1.2 * cfg.tread_height    # "approximately equal"
-    length = tr["n_bins"] * (res.rut["profile"]["x"][0][1] - res.rut["profile"]["x"][0][0])
-    assert abs(1.0 / tr["dominant_wavelength"] - 1.0 / tr["pitch"]) <= 1.0 / length, tr
+    _assert_one_mark_per_pitch(res, tr)
 
 
 @pytest.mark.slow

@@ -247,7 +247,7 @@ def densifying_snow(final_density: float = CRREL_FINAL_DENSITY,
         raise InputError(f"final_density ({final_density!r} kg/m^3) must exceed the snow's "
                          f"density ({base.density!r} kg/m^3): the cap only compacts")
     p = positive("compaction_pressure", compaction_pressure, "Pa")
-    mech = dict(base.mechanisms.to_dict())
+    mech = base.mechanisms.to_dict()          # a fresh dict of plain dicts
     mech["densification"] = {"max_compaction": math.log(rho_f / base.density),
                              "compaction_pressure_Pa": p}
     return SnowMaterial(**{**fields, "mechanisms": mech})
