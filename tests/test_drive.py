@@ -253,6 +253,20 @@ def test_particles_squeezed_under_the_lugs_are_not_thrown_out(drive):
     assert np.max(res.series["snow_max_speed"]) < 3.0 * peripheral
 
 
+def test_snow_pushed_ahead_of_the_tire_stays_clear_of_the_bed_end(drive):
+    """The bed's ends are mirror planes (a wall): snow the tire pushes ahead
+    of it must not reach the front end while the steady figures are taken.
+    The snow there stays at rest (below the rut's rest speed) through the
+    steady phase of the default drive, and the drive records no warning."""
+    from snowtire.drive import RUT_REST_SPEED
+    cfg, res, _ = drive
+    fe = res.info["front_end"]
+    print("front end", fe)
+    assert fe["ahead_m"] == cfg.ahead_length() and not fe["reached"]
+    assert 0.0 <= fe["max_speed_steady_m_s"] < RUT_REST_SPEED
+    assert len(res.series["front_end_speed"]) == len(res.series["time"])
+
+
 def test_no_snow_particle_approaches_the_wave_speed(drive):
     """The tire drives the snow at a few m/s (tread slip 2.1 m/s at S_R = 0.2);
     no particle of the default drive outruns the snow's p-wave speed (126
@@ -369,6 +383,26 @@ def test_thin_snow_brings_tire_pavement_contact(drive_cache, drive):
     from snowtire.stats import differs
     base = drive[1].steady["pavement_force_z"]
     assert fzp.mean > base.mean and differs(fzp, base)
+
+
+@pytest.mark.slow
+def test_deep_snow_keeps_the_bed_end_clear_and_a_short_bed_is_flagged(drive_cache):
+    """70 mm of snow (paper 4.2.4) pushes more snow ahead of the tire.  On the
+    default bed (ahead_length: 0.485 m) the front end stays at rest and the
+    load is carried (vertical balance as on the default drive); on 0.15 m,
+    the default before this rule, the pushed snow reaches the end mirror plane
+    and the drive warns (measured: 13 m/s there, net traction -120 +- 215 N
+    against 172 +- 42 N on 0.45 m)."""
+    deep = _run(DriveConfig(depth=0.070))
+    st = deep.steady
+    print("70 mm: front end", deep.info["front_end"], "net", st["net_traction"],
+          "F_z", st["vertical_force"])
+    assert not deep.info["front_end"]["reached"]
+    support = -st["rim_reaction_z"].mean + deep.info["tire_weight_N"]
+    assert st["vertical_force"].mean == pytest.approx(support, rel=0.03)
+    with pytest.warns(UserWarning, match="reached the bed's front end"):
+        short = run_drive(DriveConfig(depth=0.070, ahead=0.15))
+    assert short.info["front_end"]["reached"]
 
 
 @pytest.fixture(scope="session")

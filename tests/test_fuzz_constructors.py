@@ -684,7 +684,7 @@ DRIVE_SPEC = {
     "material": MATERIAL,
     "lattice_shift": num(0.0, 0.99, default=0.0),
     "behind": num(0.0, 0.3, default=0.15),
-    "ahead": num(0.0, 0.3, default=0.15),
+    "ahead": num(0.0, 0.3, optional=True),
     "bed_length": num(3.5, 5.0, optional=True),
     "active_margin": num(0.5, 5.0, optional=True),
     "snow_tire_friction": Field(
@@ -709,7 +709,7 @@ DRIVE_SPEC = {
 }
 _DRIVE_FLOATS = ("tread_height", "pressure", "resolution", "mass_scaling_dt", "bulk_ratio",
                  "rim_mass", "suspension_damping", "load", "speed", "depth", "spacing", "width",
-                 "lattice_shift", "behind", "ahead", "decay", "contact_stiffness",
+                 "lattice_shift", "behind", "decay", "contact_stiffness",
                  "contact_damping", "settle_time",
                  "settle_speed", "ramp_time", "steady_time", "run_out_time", "gap",
                  "output_interval", "paraview_every", "rolling_time")
@@ -717,7 +717,7 @@ _DRIVE_FLOATS = ("tread_height", "pressure", "resolution", "mass_scaling_dt", "b
 
 def check_drive_fields(cfg, kw):
     check_floats(cfg, _DRIVE_FLOATS, kw)
-    for n in ("slip", "bed_length", "active_margin", "contact_depth"):
+    for n in ("slip", "ahead", "bed_length", "active_margin", "contact_depth"):
         v = getattr(cfg, n)
         assert v is None or is_float(v), f"{n} = {v!r}"
     check_float_tuple(cfg.rim_inertia, 3, "rim_inertia")
@@ -745,7 +745,7 @@ def check_drive_fields(cfg, kw):
     assert cfg.stop_time <= cfg.run_out_time and cfg.duration >= cfg.steady_end
     if cfg.bed_length is not None:
         assert cfg.bed_length >= cfg.required_length() - 1e-9
-    for v in (cfg.travel(), cfg.required_length(), cfg.duration):
+    for v in (cfg.travel(), cfg.ahead_length(), cfg.required_length(), cfg.duration):
         assert math.isfinite(v) and v >= 0
 
 

@@ -122,6 +122,19 @@ G = 9.81
 #: 0.3 (at the current step) and 1 (at the step at rest) give about the same
 #: fastest particle (19.5 and 18.4 m/s) and tractions within their noise
 CONTACT_DAMPING = 0.3
+#: bed ahead of the rim's end position where DriveConfig.ahead is None:
+#: AHEAD_BASE (m) + AHEAD_PER_DEPTH x the snow depth.  The snow the tire
+#: pushes ahead of it moves at RUT_REST_SPEED (0.5 m/s) up to 0.245 m ahead
+#: of the axle at 37.5 mm of snow and 0.40 m at 70 mm (measured in the reduced
+#: drive: about 0.065 m + 4.8 x depth); this adds about 4 cm to that
+#: (docs/drive.md section 4, "The bed's front end")
+AHEAD_BASE = 0.1
+AHEAD_PER_DEPTH = 5.5
+#: the drive watches the snow within this many spacings of the bed's front end
+#: (its mirror plane): snow there faster than RUT_REST_SPEED during the steady
+#: phase means the snow pushed ahead of the tire has reached the end, and the
+#: drive warns (series["front_end_speed"], info["front_end"])
+FRONT_END_ZONE = 2.0
 
 
 def _contact_damping_limit(stiffness_scale: float) -> float:
@@ -156,11 +169,14 @@ class DriveConfig:
         paper's 112,503 particles are about 7 mm), width (m, across the
         track), material (SnowMaterial), lattice_shift (fraction of a spacing
         the lattice is shifted along the track: the noise runs use 0, 1/3,
-        2/3), behind/ahead (m of bed behind the start and ahead of the end),
-        bed_length (m; None: what the travel needs), active_margin (active
-        domain: snow more than this many contact lengths ahead of or behind
-        the contact patch is frozen, see ``active_window``; None: off; the
-        paper-scale set-up uses 2).
+        2/3), behind (m of bed behind the start), ahead (m of bed ahead of the
+        rim's end position; None: ``ahead_length()``, 0.1 m + 5.5 x the
+        depth, so that the snow pushed ahead of the tire does not reach the
+        bed's end during the steady phase; the drive warns where it does:
+        info["front_end"]), bed_length (m; None: what the travel
+        needs), active_margin (active domain: snow more than this many
+        contact lengths ahead of or behind the contact patch is frozen, see
+        ``active_window``; None: off; the paper-scale set-up uses 2).
     Contact: snow_tire_friction (mu_s, mu_k; paper Table 5 0.30 / 0.15),
         decay (LS-DYNA DC, s/m; 0 keeps mu = mu_s), contact_stiffness (the
         snow-tire SOFT=1 stiffness scale), contact_damping (normal damping of
@@ -210,7 +226,7 @@ class DriveConfig:
     material: SnowMaterial = field(default_factory=SnowMaterial)
     lattice_shift: float = 0.0
     behind: float = 0.15
-    ahead: float = 0.15
+    ahead: float | None = None
     bed_length: float | None = None
     active_margin: float | None = None
     snow_tire_friction: tuple = (0.30, 0.15)
@@ -325,7 +341,8 @@ class DriveConfig:
                              f"got {self.lattice_shift!r}")
         self.lattice_shift = shift
         self.behind = non_negative("behind", self.behind, "m")
-        self.ahead = non_negative("ahead", self.ahead, "m")
+        if self.ahead is not None:
+            self.ahead = non_negative("ahead", self.ahead, "m")
         if self.bed_length is not None:
             self.bed_length = positive("bed_length", self.bed_length, "m")
         if self.active_margin is not None:
@@ -369,7 +386,7 @@ class DriveConfig:
         if self.bed_length is not None and self.bed_length < need - 1e-9:
             raise InputError(f"bed_length {self.bed_length!r} m is too short for the requested "
                              f"travel: it needs {need:.4g} m (behind {self.behind} m + travel "
-                             f"{self.travel():.4g} m + ahead {self.ahead} m)")
+                             f"{self.travel():.4g} m + ahead {self.ahead_length():.4g} m)")
         length = self.bed_length if self.bed_length is not None else need
         allocation("spacing", length * self.width * self.depth / self.spacing ** 3, 2048.0,
                    f"the {length:.3g} x {self.width:.3g} x {self.depth:.3g} m bed at spacing "
@@ -392,9 +409,21 @@ class DriveConfig:
         """Time (s) at which the steady phase ends (inflation excluded)."""
         return self.settle_time + self.ramp_time + self.steady_time
 
+    def ahead_length(self) -> float:
+        """Bed (m) ahead of the rim's end position: ``ahead``, or where that is
+        None, AHEAD_BASE + AHEAD_PER_DEPTH x depth (0.306 m at 37.5 mm), so
+        that the snow pushed ahead of the tire stays clear of the bed's front
+        end (a mirror plane) through the steady phase.  At 70 mm on 0.15 m
+        it reached the end, and the steady net traction read -120 +- 215 N
+        against 172 +- 42 N on 0.45 m (docs/drive.md section 4, "The bed's
+        front end")."""
+        if self.ahead is not None:
+            return self.ahead
+        return AHEAD_BASE + AHEAD_PER_DEPTH * self.depth
+
     def required_length(self) -> float:
-        """Bed length (m) the travel needs (behind + travel + ahead)."""
-        return self.behind + self.travel() + self.ahead
+        """Bed length (m) the travel needs (behind + travel + ahead_length())."""
+        return self.behind + self.travel() + self.ahead_length()
 
     @property
     def duration(self) -> float:
@@ -734,7 +763,7 @@ SERIES_UNITS = {
     "contact_friction_dissipation": "J", "contact_damping_dissipation": "J",
     "contact_stored_energy": "J", "snow_frozen_kinetic": "J", "snow_frozen_boundary_work": "J",
     "frozen_particles": "-", "external_work": "J", "energy_total": "J",
-    "energy_residual": "J", "snow_max_speed": "m/s",
+    "energy_residual": "J", "snow_max_speed": "m/s", "front_end_speed": "m/s",
 }
 #: series averaged in the steady window
 STEADY = ("net_traction", "gross_traction", "motion_resistance", "vertical_force",
@@ -1071,6 +1100,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
                       f"speed {c_snow:.3g} m/s: a numerical jet (a particle squeezed between "
                       f"penalty contacts); the steady figures may be affected "
                       f"(series['snow_max_speed'])", stacklevel=2)
+    _check_front_end(cfg, series, t_steady0, t_stop0, info)
     w_ext = series["external_work"] - series["external_work"][0]
     scale = float(np.max(np.abs(w_ext))) if len(w_ext) else 0.0
     info["energy_balance"] = {
@@ -1153,11 +1183,45 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         # numerical jet (see run_drive's warning)
         "snow_max_speed": float(np.sqrt(np.max(np.sum(np.asarray(sim.snow.velocities) ** 2,
                                                       axis=1)))) if sim.snow.n else 0.0,
+        "front_end_speed": _front_end_speed(cfg, sim, geo),
         "energy_total": (e_t["kinetic"] + e_t["internal"] + e_t["hourglass"] + e_t["damping"]
                          + e_s["kinetic"] + e_s["elastic"] + e_s["plastic"] + e_s["viscous"]
                          + e_s["frozen_kinetic"]
                          + ce["friction"] + ce["damping"] + ce["stored"]),
     }
+
+
+def _check_front_end(cfg, series, t_steady0, t_stop0, info) -> None:
+    """info["front_end"]: the fastest snow near the bed's front end during the
+    steady phase; warns where it moved faster than RUT_REST_SPEED there."""
+    t, v = series["time"], series["front_end_speed"]
+    steady = (t > t_steady0) & (t <= t_stop0 + 1e-12)
+    k = int(np.argmax(np.where(steady, v, -1.0))) if np.any(steady) else None
+    vmax = float(v[k]) if k is not None else 0.0
+    info["front_end"] = {"max_speed_steady_m_s": vmax,
+                         "time_s": float(t[k]) if k is not None else None,
+                         "zone_m": FRONT_END_ZONE * cfg.spacing, "ahead_m": cfg.ahead_length(),
+                         "reached": vmax > RUT_REST_SPEED}
+    if vmax > RUT_REST_SPEED:
+        warnings.warn(f"the snow pushed ahead of the tire reached the bed's front end during "
+                      f"the steady phase (snow there at {vmax:.3g} m/s at t = {t[k]:.4g} s, "
+                      f"with {cfg.ahead_length():.3g} m of bed ahead of the rim's end "
+                      f"position): the steady figures may be affected; give DriveConfig.ahead "
+                      f"more length (series['front_end_speed'])", stacklevel=3)
+
+
+def _front_end_speed(cfg, sim, geo) -> float:
+    """Fastest snow particle (m/s, a point value) within FRONT_END_ZONE
+    spacings of the bed's front end: about zero until the snow pushed ahead
+    of the tire arrives there."""
+    if not sim.snow.n:
+        return 0.0
+    x_end = geo["x0"] + geo["length"]
+    near = np.asarray(sim.snow.positions)[:, 0] > x_end - FRONT_END_ZONE * cfg.spacing
+    if not np.any(near):
+        return 0.0
+    v = np.asarray(sim.snow.velocities)[near]
+    return float(np.sqrt(np.max(np.sum(v * v, axis=1))))
 
 
 def steady_window(cfg: DriveConfig, contact_length: float) -> tuple[float, float]:
@@ -1417,7 +1481,8 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
             "vertical_force_N": fz, "load_N": cfg.load,
             "rim_support_plus_weight_N": -steady["rim_reaction_z"].mean + _tire_weight(tire, cfg),
         },
-        "bed": {k: geo[k] for k in ("x0", "length", "z_top", "z_bottom")},
+        "bed": {**{k: geo[k] for k in ("x0", "length", "z_top", "z_bottom")},
+                "ahead_m": cfg.ahead_length()},
         "drucker_unstable_elements": tire.drucker_report(),
         "max_snow_penetration_m": {n: float(h.core.max_penetration)
                                    for n, h in sim.contacts.items()},
