@@ -534,7 +534,8 @@ def test_rut_trace_at_zero_slip_carries_one_lug_mark_per_pitch(zero_slip_trace):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured peak-to-trough 25.8 mm (2026-12-18), 28.0 mm "
-                   "and, after the contact edge fix, 25.8 mm (2026-12-24) at S_R = 0, "
+                   "and, after the contact edge fix, 25.8 mm (2026-12-24) and 27.8 mm on "
+                   "the longer bed (2026-12-25) at S_R = 0, "
                    "1.5-1.6x the 17 mm tread height: the lug marks "
                    "are 20-25 mm deep between ridges at the initial surface, so the tread base "
                    "presses below the surface too (cap-less snow does not stiffen as it "

@@ -126,7 +126,7 @@ CONTACT_DAMPING = 0.3
 #: AHEAD_BASE (m) + AHEAD_PER_DEPTH x the snow depth.  The snow the tire
 #: pushes ahead of it moves at RUT_REST_SPEED (0.5 m/s) up to 0.245 m ahead
 #: of the axle at 37.5 mm of snow and 0.40 m at 70 mm (measured in the reduced
-#: drive: about 0.065 m + 4.8 x depth); this adds about 4 cm to that
+#: drive: about 0.065 m + 4.8 x depth); this adds 6-9 cm to that
 #: (docs/drive.md section 4, "The bed's front end")
 AHEAD_BASE = 0.1
 AHEAD_PER_DEPTH = 5.5
