@@ -1150,6 +1150,7 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         ce["damping"] += en.damping_dissipation
         ce["stored"] += en.stored
     v, om = c.rigid_velocity[0], c.rigid_velocity[4]
+    speed2 = np.sum(np.asarray(sim.snow.velocities) ** 2, axis=1)   # (n,) m^2/s^2
     return {
         "time": sim.time, "net_traction": net, "gross_traction": gross,
         "motion_resistance": gross - net, "vertical_force": fz, "rim_torque": torque,
@@ -1181,9 +1182,8 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         # the fastest snow particle at the record (a point value): the lugs
         # throw snow at a few m/s; one near the snow's sound speed is a
         # numerical jet (see run_drive's warning)
-        "snow_max_speed": float(np.sqrt(np.max(np.sum(np.asarray(sim.snow.velocities) ** 2,
-                                                      axis=1)))) if sim.snow.n else 0.0,
-        "front_end_speed": _front_end_speed(cfg, sim, geo),
+        "snow_max_speed": float(np.sqrt(np.max(speed2))) if sim.snow.n else 0.0,
+        "front_end_speed": _front_end_speed(cfg, sim, geo, speed2),
         "energy_total": (e_t["kinetic"] + e_t["internal"] + e_t["hourglass"] + e_t["damping"]
                          + e_s["kinetic"] + e_s["elastic"] + e_s["plastic"] + e_s["viscous"]
                          + e_s["frozen_kinetic"]
@@ -1210,18 +1210,13 @@ def _check_front_end(cfg, series, t_steady0, t_stop0, info) -> None:
                       f"more length (series['front_end_speed'])", stacklevel=3)
 
 
-def _front_end_speed(cfg, sim, geo) -> float:
+def _front_end_speed(cfg, sim, geo, speed2) -> float:
     """Fastest snow particle (m/s, a point value) within FRONT_END_ZONE
     spacings of the bed's front end: about zero until the snow pushed ahead
-    of the tire arrives there."""
-    if not sim.snow.n:
-        return 0.0
+    of the tire arrives there.  speed2: (n,) squared particle speeds (m^2/s^2)."""
     x_end = geo["x0"] + geo["length"]
     near = np.asarray(sim.snow.positions)[:, 0] > x_end - FRONT_END_ZONE * cfg.spacing
-    if not np.any(near):
-        return 0.0
-    v = np.asarray(sim.snow.velocities)[near]
-    return float(np.sqrt(np.max(np.sum(v * v, axis=1))))
+    return float(np.sqrt(np.max(speed2[near]))) if np.any(near) else 0.0
 
 
 def steady_window(cfg: DriveConfig, contact_length: float) -> tuple[float, float]:
@@ -1481,8 +1476,7 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
             "vertical_force_N": fz, "load_N": cfg.load,
             "rim_support_plus_weight_N": -steady["rim_reaction_z"].mean + _tire_weight(tire, cfg),
         },
-        "bed": {**{k: geo[k] for k in ("x0", "length", "z_top", "z_bottom")},
-                "ahead_m": cfg.ahead_length()},
+        "bed": {k: geo[k] for k in ("x0", "length", "z_top", "z_bottom")},
         "drucker_unstable_elements": tire.drucker_report(),
         "max_snow_penetration_m": {n: float(h.core.max_penetration)
                                    for n, h in sim.contacts.items()},
