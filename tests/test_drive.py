@@ -293,6 +293,20 @@ def test_results_file_has_units_and_reads_back(drive):
     assert conf["steady"]["net_traction"]["mean"] == pytest.approx(
         res.steady["net_traction"].mean)
     assert (out / "paraview" / "snow.pvd").exists() and (out / "paraview" / "tire.pvd").exists()
+    assert conf["rut"]["mean_depth"] == pytest.approx(res.rut["mean_depth"])
+    assert conf["rut_units"]["mean_depth"] == "m" and conf["rut_units"]["mean_depth_se"] == "m"
+
+
+def test_rut_depth_error_batches_whole_lug_pitches(drive):
+    # the lugs print one mark per pitch: under the driving slip omega R =
+    # v / (1 - S_R), the rim travels v T = 2 pi R (1 - S_R) / n per lug
+    # passage (T = 2 pi / (n omega), n = 15 pitches on the 600-12)
+    cfg, res, _ = drive
+    rut = res.rut
+    assert rut["pitch_m"] == pytest.approx(
+        2.0 * np.pi * res.info["radius"] * (1.0 - cfg.slip) / 15, rel=1e-6)
+    assert rut["mean_depth_batches"] >= 2
+    assert 0.0 < rut["mean_depth_se"] < 0.5 * cfg.depth
 
 
 def test_lugs_give_more_traction_than_a_polished_tread(drive, polished_drive):

@@ -236,8 +236,10 @@ def drive(args) -> dict:
             "ms run-out" if ro["settled"] is not None else
             f"{r.rut.get('moving_fraction_steady', float('nan')):.0%} of it still moving "
             "(--run-out lets it settle)")
+    rse = r.rut.get("mean_depth_se", float("nan"))
+    rse = "n/a" if math.isnan(rse) else f"{rse * 1e3:.3g}"
     print(f"  {'rut depth':<26} {r.rut.get('mean_depth', float('nan')) * 1e3:10.4g} mm   "
-          f"({rest})")
+          f"(SE {rse}, {r.rut.get('mean_depth_batches', 0)} batches; {rest})")
     print(f"  {'effective radius':<26} {info['radius'] * 1e3:10.4g} mm ({info['radius_kind']})")
     steps = ", ".join(f"{n} {info['steps'][n]} x {info['dt_s'][n]:.3g} s"
                       for n in info["steps"] if n != "pavement")

@@ -94,6 +94,8 @@ SETTLE_MASS_DAMPING = 250.0
 #: fraction of the settle phase held with the rim free under the load
 #: after the force-controlled descent (the vertical bounce dies out in it)
 SETTLE_HOLD = 0.3
+#: units of the rut's scalar figures in the results file (others are "-")
+RUT_UNITS = {"mean_depth": "m", "mean_depth_se": "m", "steady_from_x": "m", "pitch_m": "m"}
 #: particles faster than this (m/s) count as still moving in the rut report
 RUT_REST_SPEED = 0.5
 #: percentile of the particle heights in a rut bin taken as its top layer
@@ -821,6 +823,7 @@ class DriveResult:
             out[k] = m.mean
             out[f"{k}_se"] = m.se
         out["rut_depth"] = self.rut.get("mean_depth", math.nan)
+        out["rut_depth_se"] = self.rut.get("mean_depth_se", math.nan)
         out["effective_radius"] = self.info["radius"]
         return out
 
@@ -837,6 +840,8 @@ class DriveResult:
         tmp = path.with_suffix(path.suffix + ".tmp")
         cfg = {"drive": self.config, "simulation": self.sim_config, "info": self.info,
                "steady": {k: m.to_dict() for k, m in self.steady.items()},
+               "rut": {k: v for k, v in self.rut.items() if k != "profile"},
+               "rut_units": {k: RUT_UNITS.get(k, "-") for k in self.rut if k != "profile"},
                "steady_units": {k: SERIES_UNITS[k] for k in self.steady}}
         with h5py.File(tmp, "w") as f:
             f.attrs["config"] = json.dumps(cfg, default=_json_default)
@@ -1077,7 +1082,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
                                 - (r["external_work"] - rows[0]["external_work"]))
     series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS}
     steady = _steady(cfg, series, radius, t_steady0, t_stop0)
-    rut = rut_profile(sim, tire, cfg, geo)
+    rut = rut_profile(sim, tire, cfg, geo, pitch=_ground_pitch(cfg, series, t_steady0, t_stop0))
     info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
     info["run_out"] = {**run_out, "run_out_time_s": cfg.run_out_time,
                        "stop_time_s": cfg.stop_time,
@@ -1309,7 +1314,16 @@ def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
     return out
 
 
-def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
+def _ground_pitch(cfg, series, t_steady0, t_stop0) -> float | None:
+    """Distance (m) the rim travels per lug passage in the steady phase:
+    the spacing of the lug marks along the rut (None without a steady spin)."""
+    t = series["time"]
+    steady = (t > t_steady0) & (t <= t_stop0 + 1e-12)
+    omega = float(np.nanmean(series["spin"][steady])) if np.any(steady) else 0.0
+    return cfg.speed * _lug_period(omega) if omega > 0.0 else None
+
+
+def rut_profile(sim, tire, cfg: DriveConfig, geo: dict, pitch: float | None = None) -> dict:
     """The rut after the tire passed: along the track centre (|y| below a
     quarter of the tread width), in bins of one spacing along x, from the
     bed's rear end to half a radius behind the axle:
@@ -1329,7 +1343,13 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
       RUT_REST_SPEED (snow still flowing when the run ended).
 
     mean_depth: the mean rut depth over the part the tire crossed in steady
-    driving; moving_fraction_steady the same for the moving share.
+    driving; moving_fraction_steady the same for the moving share.  With
+    ``pitch`` (m, the distance the rim travels per lug passage: the lugs
+    print one mark per pitch, so neighbouring bins are correlated), also
+    mean_depth_se (m), the batch-means standard error of mean_depth over
+    batches of whole pitches along the track (as the steady means batch
+    whole lug periods in time), and mean_depth_batches; NaN and the batch
+    count where the steady part holds fewer than two pitches.
 
     sim: the drive's Simulation (with snow), tire: its FETire, cfg: its
     DriveConfig, geo: build_drive's geometry dict (x0, z_top, unloaded_radius;
@@ -1343,6 +1363,8 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     instance("tire", tire, FETire)
     cfg = _config(cfg)
     instance("geo", geo, dict, "dict")
+    if pitch is not None:
+        pitch = positive("pitch", pitch, "m")
     for k, check in (("x0", finite), ("z_top", finite), ("unloaded_radius", positive)):
         if k not in geo:
             raise InputError(f"geo must hold {k!r} (build_drive's geometry), got keys "
@@ -1397,12 +1419,20 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict) -> dict:
     centres = 0.5 * (edges[:-1] + edges[1:])
     x_steady = cfg.speed * 0.5 * cfg.ramp_time
     m = (centres >= x_steady) & np.isfinite(depth)
-    return {"profile": {"x": (centres, "m"), "surface_height": (surface, "m"),
-                        "rut_depth": (depth, "m"), "displacement_x": (disp, "m"),
-                        "moving_fraction": (moving_fraction, "-")},
-            "mean_depth": float(np.mean(depth[m])) if m.any() else math.nan,
-            "moving_fraction_steady": float(np.mean(moving_fraction[m])) if m.any() else math.nan,
-            "steady_from_x": x_steady}
+    out = {"profile": {"x": (centres, "m"), "surface_height": (surface, "m"),
+                       "rut_depth": (depth, "m"), "displacement_x": (disp, "m"),
+                       "moving_fraction": (moving_fraction, "-")},
+           "mean_depth": float(np.mean(depth[m])) if m.any() else math.nan,
+           "moving_fraction_steady": float(np.mean(moving_fraction[m])) if m.any() else math.nan,
+           "steady_from_x": x_steady}
+    if pitch is not None:
+        out.update(pitch_m=pitch, mean_depth_se=math.nan, mean_depth_batches=0)
+        if m.any():
+            # the bins' right edges play the samples' end times, the pitch the period
+            bm = batch_means(edges[1:][m], depth[m], (edges[:-1][m][0], edges[1:][m][-1]),
+                             pitch, dt=np.full(int(m.sum()), cfg.spacing))
+            out.update(mean_depth_se=bm.se, mean_depth_batches=bm.n_batches)
+    return out
 
 
 def rut_trace(rut: dict, pitch: float) -> dict:
