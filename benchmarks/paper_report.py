@@ -75,7 +75,9 @@ def study_set(base, trends: bool) -> dict:
     """The paper's section-4.2 drives on top of ``base`` (a DriveConfig): the
     default alone, or with ``trends`` also the polished tread, the 8 mm half
     tread, the loads 4695/4855/5075 N, the pressures 0.20/0.30 MPa and the snow
-    depths 15 and 70 mm (15 mm at no more than 7.5 mm spacing: two layers)."""
+    depths 15 and 70 mm.  The depth series holds the spacing, as the issue
+    asks (15 mm is then two layers, at 7 mm as at 10 mm: the bed builder
+    fills the depth with round(depth / spacing) layers)."""
     runs = {"default": base}
     if trends:
         runs["polished"] = replace(base, tread="polished", tread_height=0.0)
@@ -84,7 +86,7 @@ def study_set(base, trends: bool) -> dict:
             runs[f"load_{load:.0f}"] = replace(base, load=load)
         for pr in (0.20e6, 0.30e6):
             runs[f"pressure_{pr / 1e6:.2f}"] = replace(base, pressure=pr)
-        runs["depth_0.015"] = replace(base, depth=0.015, spacing=min(base.spacing, 0.0075))
+        runs["depth_0.015"] = replace(base, depth=0.015)
         runs["depth_0.070"] = replace(base, depth=0.070)
     return runs
 

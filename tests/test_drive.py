@@ -603,14 +603,20 @@ def test_rut_depth_at_zero_slip_on_densifying_snow_against_crrel(densifying_zero
 
 
 # ------------------------------------- slow: a settled rut at S_R = 0.2
+@pytest.fixture(scope="session")
+def run_out_drive(drive_cache):
+    """The default drive with a run-out: its rut is read at rest."""
+    cfg = DriveConfig(run_out_time=0.1)
+    return cfg, _run(cfg)
+
+
 @pytest.mark.slow
-def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
+def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(run_out_drive):
     """Without a run-out the snow thrown back by the lugs is still flowing
     when the run ends; with one the rim stops, the snow lands, and the rut is
     read at rest, with the steady means taken before the run-out."""
     from snowtire.drive import JET_WARNING_FRACTION, RUT_SETTLED_FRACTION
-    cfg = DriveConfig(run_out_time=0.1)
-    res = _run(cfg)
+    cfg, res = run_out_drive
     ro = res.info["run_out"]
     fp = res.info["fastest_particle"]
     assert fp["speed_m_s"] < JET_WARNING_FRACTION * fp["snow_wave_speed_m_s"], fp
@@ -623,3 +629,21 @@ def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(drive_cache):
     # the rim has come to rest and the steady window closes before the run-out
     assert abs(res.series["speed"][-1]) < 1e-9
     assert res.steady["net_traction"].window[1] <= cfg.steady_end + 1e-12
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "the settled rut at S_R = 0.2 does not rise with load on the paper's cap-less snow "
+    "(2026-12-25: 2.94 +- 2.85 mm at 4535 N, 2.66 +- 1.50 mm at 5075 N): a cone with psi = 0 "
+    "changes its volume only elastically, and the slip drags the displaced snow back into "
+    "the track; on densifying snow the rut is bounded by the compaction of 37.5 mm of snow "
+    "(CRREL B3) and does not rise either (docs/drive.md section 4, 'Rut depth and load')"))
+def test_settled_rut_depth_rises_with_load(run_out_drive):
+    # the issue's direction "traction and rut depth rising with load", on the
+    # settled rut (the rut at the end of a drive without run-out still flows)
+    cfg, base = run_out_drive
+    heavy = _run(replace(cfg, load=5075.0))
+    (a, sa), (b, sb) = ((r.rut["mean_depth"], r.rut["mean_depth_se"]) for r in (base, heavy))
+    print(f"settled rut depth at 4535 / 5075 N: {a * 1e3:.2f} +- {sa * 1e3:.2f} / "
+          f"{b * 1e3:.2f} +- {sb * 1e3:.2f} mm")
+    assert b > a and b - a > 2.0 * math.hypot(sa, sb)
