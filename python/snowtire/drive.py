@@ -1356,6 +1356,8 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict, pitch: float | None = No
     z_bottom, the bed floor, defaults to z_top - depth)."""
     from .tire import FETire
 
+    if pitch is not None:
+        pitch = positive("pitch", pitch, "m")
     instance("sim", sim, Simulation)
     if sim.snow is None:
         raise InputError("sim must hold the snow (a Simulation with an SPH bed), got one "
@@ -1363,8 +1365,6 @@ def rut_profile(sim, tire, cfg: DriveConfig, geo: dict, pitch: float | None = No
     instance("tire", tire, FETire)
     cfg = _config(cfg)
     instance("geo", geo, dict, "dict")
-    if pitch is not None:
-        pitch = positive("pitch", pitch, "m")
     for k, check in (("x0", finite), ("z_top", finite), ("unloaded_radius", positive)):
         if k not in geo:
             raise InputError(f"geo must hold {k!r} (build_drive's geometry), got keys "

@@ -220,6 +220,8 @@ CASES = [
          ("omega", "0.0")),
     Case("rut_profile-sim-str", D + "rut_profile",
          lambda: rut_profile("sim", None, DriveConfig(), {}), ("sim", "'sim'")),
+    Case("rut_profile-pitch-negative", D + "rut_profile",
+         lambda: rut_profile("sim", None, DriveConfig(), {}, pitch=-0.1), ("pitch", "-0.1")),
     Case("rut_trace-pitch-zero", D + "rut_trace", lambda: rut_trace({}, 0.0), ("pitch", "0.0")),
     Case("rut_trace-rut-str", D + "rut_trace", lambda: rut_trace("rut", 0.1), ("rut", "'rut'")),
     # ------------------------------------------------------------ adhesion
