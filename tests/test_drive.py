@@ -634,7 +634,7 @@ def test_run_out_leaves_a_settled_rut_at_the_adhesion_peak_slip(run_out_drive):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "the settled rut at S_R = 0.2 does not rise with load on the paper's cap-less snow "
-    "(2026-12-25: 2.94 +- 2.85 mm at 4535 N, 2.66 +- 1.50 mm at 5075 N): a cone with psi = 0 "
+    "(2026-12-25: 2.94 +- 2.91 mm at 4535 N, 2.66 +- 1.59 mm at 5075 N): a cone with psi = 0 "
     "changes its volume only elastically, and the slip drags the displaced snow back into "
     "the track; on densifying snow the rut is bounded by the compaction of 37.5 mm of snow "
     "(CRREL B3) and does not rise either (docs/drive.md section 4, 'Rut depth and load')"))
