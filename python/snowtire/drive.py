@@ -1297,12 +1297,18 @@ def _lug_period(omega):
     return 2.0 * math.pi / (abs(omega) * n)
 
 
+def _steady_spin(series, t_steady0, t_end) -> tuple[np.ndarray, float]:
+    """(mask of the steady records, their mean rim spin in rad/s; NaN if none)."""
+    t = series["time"]
+    steady = (t > t_steady0) & (t <= t_end + 1e-12)
+    return steady, float(np.nanmean(series["spin"][steady])) if np.any(steady) else math.nan
+
+
 def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
     t = series["time"]
     dt = np.diff(t, prepend=t[0] - cfg.output_interval)
-    steady = (t > t_steady0) & (t <= t_end + 1e-12)
-    omega = float(np.nanmean(series["spin"][steady])) if np.any(steady) else 1.0
-    period = _lug_period(omega)
+    steady, omega = _steady_spin(series, t_steady0, t_end)
+    period = _lug_period(omega if np.any(steady) else 1.0)
     # front contact length: about sqrt(2 R delta) (the half chord of a wheel
     # sunk by delta), delta the steady sinkage
     sink = float(np.nanmean(series["sinkage"][steady]))
@@ -1317,9 +1323,7 @@ def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
 def _ground_pitch(cfg, series, t_steady0, t_stop0) -> float | None:
     """Distance (m) the rim travels per lug passage in the steady phase:
     the spacing of the lug marks along the rut (None without a steady spin)."""
-    t = series["time"]
-    steady = (t > t_steady0) & (t <= t_stop0 + 1e-12)
-    omega = float(np.nanmean(series["spin"][steady])) if np.any(steady) else 0.0
+    omega = _steady_spin(series, t_steady0, t_stop0)[1]
     return cfg.speed * _lug_period(omega) if omega > 0.0 else None
 
 
