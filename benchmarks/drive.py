@@ -8,7 +8,9 @@
 Reports: wall time, steps and step per body, substep ratio, the time split
 (SPH / FE / contact / output, s), the FE share's thread scaling (a short
 FE-only run of the drive's tire at 1 and at all threads), steady traction,
-sinkage and mu_L with their standard errors, and peak memory (RSS).
+sinkage and mu_L with their standard errors, the tractive efficiency and the
+power split (rim, drawbar, and the power into the ground by where it goes),
+and peak memory (RSS).
 Inflation and the free-rolling radius run are cached (``SNOWTIRE_CACHE``); a
 first run includes them in ``wall_time_s`` (``setup`` figures are printed).
 """
@@ -20,6 +22,11 @@ import resource
 import time
 import warnings
 from dataclasses import replace
+
+#: the steady power split (W): the rim's input, the drawbar output, and where
+#: the power into the ground goes (docs/drive.md section 2)
+POWERS = ("rim_power", "drawbar_power", "contact_power", "friction_power", "plastic_power",
+          "viscous_power", "contact_damping_power")
 
 
 def fe_thread_scaling(cfg, steps: int = 2000) -> dict:
@@ -85,13 +92,14 @@ def main() -> None:
         "snow": cfg.material.to_dict(),
         "steady": {k: {"mean": st[k].mean, "se": st[k].se}
                    for k in ("net_traction", "gross_traction", "motion_resistance", "sinkage",
-                             "adhesion", "gross_adhesion", "vertical_force")},
+                             "adhesion", "gross_adhesion", "vertical_force",
+                             "tractive_efficiency", *POWERS) if k in st},
         "rut": {"mean_depth": res.rut["mean_depth"],
                 "moving_fraction_steady": res.rut["moving_fraction_steady"],
                 "run_out": info["run_out"]},
         "units": {"net_traction": "N", "gross_traction": "N", "motion_resistance": "N",
                   "sinkage": "m", "adhesion": "-", "gross_adhesion": "-", "vertical_force": "N",
-                  "mean_depth": "m"},
+                  "mean_depth": "m", "tractive_efficiency": "-", **{k: "W" for k in POWERS}},
         "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "fe_thread_scaling": fe_thread_scaling(cfg),
     }

@@ -22,7 +22,7 @@ import pytest
 
 from snowtire import InputError
 from snowtire.drive import DriveConfig, run_drive, slip_ratio
-from snowtire.stats import batch_means, interval_means
+from snowtire.stats import batch_means, interval_means, ratio_means
 
 
 # ------------------------------------------------------------ bad input
@@ -146,6 +146,25 @@ def test_batch_means_sees_correlation_that_iid_would_miss():
     m = batch_means(t, v, (0.0, t[-1]), 0.1)
     naive = np.std(v) / math.sqrt(t.size)
     assert m.se > 3.0 * naive
+
+
+def test_ratio_means_is_the_ratio_of_the_window_means():
+    # a denominator that dips to 0.1 once a period: the mean of the
+    # per-interval ratios is dominated by the dips, the ratio of the means
+    # over whole periods is exactly 5 / 10
+    rng = np.random.default_rng(3)
+    period, dt = 0.012, 5e-4
+    t = np.arange(1, 24001) * dt
+    den = 10.0 + 9.9 * np.sin(2 * np.pi * t / period)
+    sigma = 1.0
+    num = 5.0 + rng.normal(0.0, sigma, t.size)
+    r = ratio_means(t, num, den, (0.0, t[-1]), period * 5)
+    assert r.mean == pytest.approx(0.5, abs=4 * sigma / 10.0 / math.sqrt(t.size))
+    assert np.mean(num / den) > 2.0               # what a mean of ratios would give
+    # batch ratios n_b / d_b with d_b = 10 exactly: SE = sigma / 10 / sqrt(n)
+    assert r.se == pytest.approx(sigma / 10.0 / math.sqrt(t.size), rel=0.35)
+    with pytest.raises(InputError, match="denominator"):
+        ratio_means(t, num, np.zeros_like(num), (0.0, t[-1]), period)
 
 
 # ------------------------------------------------------- the shared drives
@@ -321,6 +340,31 @@ def test_energy_balance_of_the_drive(drive):
     eb = res.info["energy_balance"]
     assert eb["residual_over_external_work"] < 0.05
     assert eb["friction_dissipation_J"] >= 0.0
+
+
+def test_power_into_the_contacts_is_what_the_snow_and_the_contacts_dissipate(drive):
+    """Steady power balance of the snow side (docs/drive.md section 2): the
+    power the tire gives the contacts (from the contact forces on the tire's
+    nodes) goes into interface friction, contact damping, the snow's plastic
+    work and its artificial viscosity (each accumulated where it happens), less
+    what the snow stores (kinetic, elastic, potential; small in steady
+    driving).  Within the issue's 5 % energy criterion.  And the numerical
+    part (artificial viscosity and contact damping) stays a small share: the
+    motion resistance comes from the snow's plasticity and the friction."""
+    cfg, res, _ = drive
+    st = res.steady
+    into = st["contact_power"].mean
+    parts = {k: st[k].mean for k in ("friction_power", "contact_damping_power",
+                                     "plastic_power", "viscous_power")}
+    print("power into the contacts", into, "W;", parts)
+    assert into > 0.0 and all(v >= 0.0 for v in parts.values())
+    assert sum(parts.values()) == pytest.approx(into, rel=0.05)
+    numerical = parts["viscous_power"] + parts["contact_damping_power"]
+    assert numerical < 0.15 * into
+    # the drive's own bookkeeping: rim power T omega, drawbar power F_x v
+    assert st["rim_power"].mean == pytest.approx(st["rim_torque"].mean * st["spin"].mean,
+                                                 rel=1e-6)
+    assert 0.0 < st["tractive_efficiency"].mean < 1.0 - cfg.slip
 
 
 # ------------------------------------------- slow: more drives (about 4 min each)

@@ -230,6 +230,15 @@ def drive(args) -> dict:
     line("sinkage", "sinkage", "mm", 1e3)
     line("adhesion coefficient mu_L", "adhesion", "-")
     line("rim torque", "rim_torque", "N m")
+    if "tractive_efficiency" in st:
+        line("tractive efficiency", "tractive_efficiency", "-")
+    into = st["contact_power"].mean
+    if into > 0:
+        shares = ", ".join(f"{name} {st[k].mean / into:.0%}" for name, k in (
+            ("friction", "friction_power"), ("snow plastic work", "plastic_power"),
+            ("artificial viscosity", "viscous_power"),
+            ("contact damping", "contact_damping_power")))
+        print(f"  {'power into the ground':<26} {into / 1e3:10.4g} kW   ({shares})")
     ro = info["run_out"]
     rest = (f"at rest after a {ro['time_s'] * 1e3:.1f} ms run-out" if ro["settled"] else
             f"{ro['moving_fraction_steady']:.0%} still moving after a {ro['time_s'] * 1e3:.1f} "

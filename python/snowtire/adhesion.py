@@ -55,7 +55,7 @@ COLUMNS = {
     "slip": "-", "adhesion": "-", "adhesion_se": "-", "gross_adhesion": "-",
     "gross_adhesion_se": "-", "net_traction": "N", "net_traction_se": "N",
     "vertical_force": "N", "vertical_force_se": "N", "sinkage": "m", "sinkage_se": "m",
-    "wall_time": "s",
+    "wall_time": "s", "tractive_efficiency": "-", "tractive_efficiency_se": "-",
 }
 
 
@@ -214,7 +214,9 @@ class AdhesionSlipResult:
     slip (-, in ``slip_definition``), adhesion mu_L = F_x/F_z (-, net traction
     over vertical force) and adhesion_se, gross_adhesion (gross traction
     T/R over F_z, -) and its se, net_traction (N) and se, vertical_force F_z
-    (N) and se, sinkage (m) and se, wall_time (s per drive).
+    (N) and se, sinkage (m) and se, wall_time (s per drive), tractive_efficiency
+    (drawbar power / rim power, -) and its se (NaN where a runner's result has
+    none, the default when not given).
     theory: {curve: (n,) mu (-)}, the B4 curves at the same slips
     (:func:`theoretical_curves`).  config: the base DriveConfig as a dict.
     drives: the runner's results (not saved).
@@ -236,6 +238,8 @@ class AdhesionSlipResult:
     slip_definition: str = "driving"
     config: dict = field(default_factory=dict)
     drives: list = field(default_factory=list, repr=False)
+    tractive_efficiency: np.ndarray | None = None
+    tractive_efficiency_se: np.ndarray | None = None
 
     def __post_init__(self):
         """Check the columns: (n,) arrays of numbers (NaN allowed where a drive
@@ -243,6 +247,9 @@ class AdhesionSlipResult:
         self.slip_definition = choice("slip_definition", self.slip_definition, DEFINITIONS)
         self.slip = finite_array("slip", self.slip, shape=(None,))
         n = self.slip.size
+        for k in ("tractive_efficiency", "tractive_efficiency_se"):
+            if getattr(self, k) is None:          # optional: no estimate
+                setattr(self, k, np.full(n, np.nan))
         for k in COLUMNS:
             if k != "slip":
                 setattr(self, k, _column(k, getattr(self, k), n))
@@ -381,7 +388,8 @@ def adhesion_slip(slips, config=None, *, quiet: bool = True, runner=None) -> Adh
         runner: callable ``runner(config, quiet=quiet)`` returning a result with
             ``.steady[name]`` SteadyMean for adhesion, gross_adhesion,
             net_traction, vertical_force and sinkage (and optionally
-            ``.info["wall_time_s"]``); default snowtire.drive.run_drive.
+            tractive_efficiency and ``.info["wall_time_s"]``); default
+            snowtire.drive.run_drive.
     Returns:
         AdhesionSlipResult, one entry per slip in the order given, with the B4
         curves at the same slips.
@@ -401,7 +409,8 @@ def adhesion_slip(slips, config=None, *, quiet: bool = True, runner=None) -> Adh
     for cfg in runs:
         cfg.validate()
     run = run_drive if runner is None else runner
-    keys = ("adhesion", "gross_adhesion", "net_traction", "vertical_force", "sinkage")
+    keys = ("adhesion", "gross_adhesion", "net_traction", "vertical_force", "sinkage",
+            "tractive_efficiency")
     vals = {k: np.full(s.size, np.nan) for k in keys}
     ses = {k: np.full(s.size, np.nan) for k in keys}
     wall = np.full(s.size, np.nan)
@@ -410,8 +419,9 @@ def adhesion_slip(slips, config=None, *, quiet: bool = True, runner=None) -> Adh
         res = run(cfg, quiet=quiet)
         drives.append(res)
         for k in keys:
-            vals[k][i] = res.steady[k].mean
-            ses[k][i] = res.steady[k].se
+            if k in res.steady:     # tractive_efficiency: absent without rim power
+                vals[k][i] = res.steady[k].mean
+                ses[k][i] = res.steady[k].se
         info = getattr(res, "info", None) or {}
         wall[i] = info.get("wall_time_s", math.nan)
         if not quiet:
@@ -427,6 +437,8 @@ def adhesion_slip(slips, config=None, *, quiet: bool = True, runner=None) -> Adh
         net_traction=vals["net_traction"], net_traction_se=ses["net_traction"],
         vertical_force=vals["vertical_force"], vertical_force_se=ses["vertical_force"],
         sinkage=vals["sinkage"], sinkage_se=ses["sinkage"], wall_time=wall,
+        tractive_efficiency=vals["tractive_efficiency"],
+        tractive_efficiency_se=ses["tractive_efficiency"],
         theory=theoretical_curves(s, base.slip_definition),
         slip_definition=base.slip_definition, config=cfg_dict, drives=drives)
 

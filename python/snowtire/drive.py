@@ -81,7 +81,7 @@ from ._validate import (
 from .fem import FESettings
 from .materials import SnowMaterial
 from .simulation import NTS_STIFFNESS_SCALE, Simulation
-from .stats import SteadyMean, batch_means
+from .stats import SteadyMean, batch_means, ratio_means
 
 #: slip definitions: driving (terramechanics, NUMERICS.md) and SAE
 SLIP_DEFINITIONS = ("driving", "sae")
@@ -766,11 +766,33 @@ SERIES_UNITS = {
     "contact_stored_energy": "J", "snow_frozen_kinetic": "J", "snow_frozen_boundary_work": "J",
     "frozen_particles": "-", "external_work": "J", "energy_total": "J",
     "energy_residual": "J", "snow_max_speed": "m/s", "front_end_speed": "m/s",
+    "tire_contact_work": "J",
+    "rim_power": "W", "drawbar_power": "W", "contact_power": "W",
+    "friction_power": "W", "contact_damping_power": "W", "plastic_power": "W",
+    "viscous_power": "W",
 }
+#: interval-mean powers (W) from the rates of cumulative energies (J):
+#: name -> (energy series, sign).  contact_power: the power the tire gives
+#: the contacts (snow and pavement), minus the rate of the contacts' work on it
+POWER_RATES = {"contact_power": ("tire_contact_work", -1.0),
+               "friction_power": ("contact_friction_dissipation", 1.0),
+               "contact_damping_power": ("contact_damping_dissipation", 1.0),
+               "plastic_power": ("snow_plastic_dissipation", 1.0),
+               "viscous_power": ("snow_viscous_dissipation", 1.0)}
+#: the series _power_series derives after the run (not recorded per row)
+POWER_SERIES = ("rim_power", "drawbar_power", *POWER_RATES)
 #: series averaged in the steady window
 STEADY = ("net_traction", "gross_traction", "motion_resistance", "vertical_force",
           "rim_torque", "adhesion", "gross_adhesion", "contact_area", "sinkage",
-          "rim_reaction_x", "rim_reaction_z", "pavement_force_z", "spin")
+          "rim_reaction_x", "rim_reaction_z", "pavement_force_z", "spin",
+          "rim_power", "drawbar_power", "contact_power",
+          "friction_power", "contact_damping_power", "plastic_power", "viscous_power")
+#: steady figures that are not the mean of one series: tractive_efficiency =
+#: drawbar power / rim power, the ratio of the two steady means (stats.ratio_means;
+#: (net / gross)(1 - S_R) under the driving slip)
+STEADY_RATIOS = {"tractive_efficiency": ("drawbar_power", "rim_power")}
+#: units of every steady figure
+STEADY_UNITS = {**SERIES_UNITS, "tractive_efficiency": "-"}
 
 
 @dataclass
@@ -807,8 +829,9 @@ class DriveResult:
                 raise InputError(f"series[{k!r}] has {a.size} entries, the others {n}")
             n = a.size
         for k, m in self.steady.items():
-            if k not in SERIES_UNITS:
-                raise InputError(f"steady has an unknown name {k!r}; the names are {list(STEADY)}")
+            if k not in STEADY_UNITS:
+                raise InputError(f"steady has an unknown name {k!r}; the names are "
+                                 f"{list(STEADY) + list(STEADY_RATIOS)}")
             instance(f"steady[{k!r}]", m, SteadyMean)
         prof = self.rut.get("profile", {})
         instance("rut['profile']", prof, dict, "dict")
@@ -842,7 +865,7 @@ class DriveResult:
                "steady": {k: m.to_dict() for k, m in self.steady.items()},
                "rut": {k: v for k, v in self.rut.items() if k != "profile"},
                "rut_units": {k: RUT_UNITS.get(k, "-") for k in self.rut if k != "profile"},
-               "steady_units": {k: SERIES_UNITS[k] for k in self.steady}}
+               "steady_units": {k: STEADY_UNITS[k] for k in self.steady}}
         with h5py.File(tmp, "w") as f:
             f.attrs["config"] = json.dumps(cfg, default=_json_default)
             f.attrs["units_note"] = "SI units; forces on the tire, x along the track, z up"
@@ -1016,6 +1039,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
         return d
 
     prev = integrals()
+    marks0 = {"time": sim.time, **_energy_marks(sim, tire)}
     next_out = cfg.output_interval
     next_pv = 0.0
     t_out_wall = 0.0
@@ -1080,7 +1104,8 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     for r in rows:   # balance since the drive's start (the tire starts inflated)
         r["energy_residual"] = ((r["energy_total"] - rows[0]["energy_total"])
                                 - (r["external_work"] - rows[0]["external_work"]))
-    series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS}
+    series = {k: np.array([r[k] for r in rows]) for k in SERIES_UNITS if k not in POWER_SERIES}
+    series.update(_power_series(series, marks0))
     steady = _steady(cfg, series, radius, t_steady0, t_stop0)
     rut = rut_profile(sim, tire, cfg, geo, pitch=_ground_pitch(cfg, series, t_steady0, t_stop0))
     info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
@@ -1120,6 +1145,35 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     if out is not None:
         res.save(Path(out) / "drive.h5")
     return res
+
+
+def _energy_marks(sim, tire) -> dict:
+    """The cumulative energies (J) of POWER_RATES at this instant."""
+    e_s = sim.snow.energies()
+    out = {"tire_contact_work": tire.core.contact_work(),
+           "snow_plastic_dissipation": e_s["plastic"], "snow_viscous_dissipation": e_s["viscous"],
+           "contact_friction_dissipation": 0.0, "contact_damping_dissipation": 0.0}
+    for h in sim.contacts.values():
+        out["contact_friction_dissipation"] += h.core.energy.friction_dissipation
+        out["contact_damping_dissipation"] += h.core.energy.damping_dissipation
+    return out
+
+
+def _power_series(series, marks0) -> dict:
+    """The power series (W, interval means; SERIES_UNITS) of a drive's series:
+    rim_power = rim torque x spin (the spin drive's power), drawbar_power =
+    net traction x forward speed, and the POWER_RATES: the rates of cumulative
+    energies over each output interval, the first from the drive's start
+    (marks0: time s and the energies J at the start)."""
+    t = series["time"]
+    dt = np.diff(t, prepend=marks0["time"])
+    out = {"rim_power": series["rim_torque"] * series["spin"],
+           "drawbar_power": series["net_traction"] * series["speed"]}
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for name, (energy, sign) in POWER_RATES.items():
+            e = series[energy]
+            out[name] = sign * np.diff(e, prepend=marks0[energy]) / np.where(dt > 0, dt, np.nan)
+    return out
 
 
 def _mean(prev, cur, name):
@@ -1182,6 +1236,7 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         "external_work": (e_t["external_work"] - c.contact_work() + e_s["gravity_work"]
                           + e_s["frozen_boundary_work"]),
         "snow_frozen_kinetic": e_s["frozen_kinetic"],
+        "tire_contact_work": c.contact_work(),
         "snow_frozen_boundary_work": e_s["frozen_boundary_work"],
         "frozen_particles": sim.snow.n_frozen,
         # the fastest snow particle at the record (a point value): the lugs
@@ -1317,6 +1372,9 @@ def _steady(cfg, series, radius, t_steady0, t_end) -> dict:
     out = {}
     for k in STEADY:
         out[k] = batch_means(t, series[k], win, period, dt=dt)
+    for k, (num, den) in STEADY_RATIOS.items():
+        if out[den].mean > 0.0:
+            out[k] = ratio_means(t, series[num], series[den], win, period, dt=dt)
     return out
 
 
@@ -1548,4 +1606,4 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
 __all__ = ["DriveConfig", "DriveResult", "run_drive", "build_drive", "rolling_radius",
            "inflated_positions", "slip_ratio", "rut_profile", "steady_window", "lug_period",
            "active_window", "contact_length_estimate", "rut_trace",
-           "SERIES_UNITS", "STEADY", "TREADS", "SLIP_DEFINITIONS"]
+           "SERIES_UNITS", "STEADY", "STEADY_RATIOS", "STEADY_UNITS", "TREADS", "SLIP_DEFINITIONS"]

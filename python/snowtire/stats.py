@@ -94,28 +94,17 @@ def interval_means(elapsed, integral) -> np.ndarray:
     return out
 
 
-def batch_means(t_end, values, window, period, *, dt=None, min_batches: int = 2) -> SteadyMean:
-    """Steady mean and batch-means standard error of interval-mean samples.
-
-    Args:
-        t_end: (K,) end time of each sample's interval (s).
-        values: (K,) interval means.
-        window: (start, end) s: only intervals lying wholly inside count.
-        period: s, the correlation period (the lug passage); each batch is the
-            largest whole number of periods that gives at least ``min_batches``
-            batches (at least one period each).
-        dt: (K,) interval lengths (s); default from the differences of t_end
-            (the first interval then takes the second's length).
-    Returns:
-        SteadyMean.  With fewer than ``min_batches`` whole periods in the
-        window, se is NaN and n_batches says how many there were.
-    """
+def _batches(t_end, values, window, period, dt, min_batches, name="values"):
+    """The batching of batch_means: (kept samples' values (M,) and lengths
+    (M,), window start s, span s, the batches' sample masks over the kept
+    samples (empty below min_batches whole periods), whole periods in the
+    span, batch length s)."""
     t = finite_array("t_end", t_end, shape=(None,), unit="s")
     if t.size == 0:
         raise InputError("t_end must hold at least one sample, got shape (0,)")
-    v = _as_float_array("values", values)          # NaN samples are skipped
+    v = _as_float_array(name, values)          # NaN samples are skipped
     if v.shape != t.shape:
-        raise InputError(f"values must have shape {t.shape} (one per t_end), got shape "
+        raise InputError(f"{name} must have shape {t.shape} (one per t_end), got shape "
                          f"{v.shape}")
     period = positive("period", period, "s")
     lo, hi = _vector("window", window, 2, "s")
@@ -136,25 +125,72 @@ def batch_means(t_end, values, window, period, *, dt=None, min_batches: int = 2)
     ts, vs, ws = t[sel], v[sel], dt[sel]
     start = float((ts - ws).min())
     span = float(ts.max()) - start
-    mean = float(np.sum(vs * ws) / np.sum(ws))
     n_periods = int(math.floor(span / period + 1e-9))
     if n_periods < min_batches:
-        return SteadyMean(mean, math.nan, (start, start + span), n_periods, period)
+        return vs, ws, start, span, [], n_periods, period
     per_batch = max(1, n_periods // min_batches) if n_periods < 2 * min_batches else 1
     # as many batches as whole periods allow (one period each) unless that
     # leaves fewer than min_batches
     n_b = n_periods // per_batch
     blen = per_batch * period
-    means = []
     mid = ts - 0.5 * ws
-    for b in range(n_b):
-        a = start + b * blen
-        m = (mid >= a) & (mid < a + blen)
-        if m.any():
-            means.append(float(np.sum(vs[m] * ws[m]) / np.sum(ws[m])))
-    means = np.asarray(means)
+    masks = [m for m in ((mid >= start + b * blen) & (mid < start + (b + 1) * blen)
+                         for b in range(n_b)) if m.any()]
+    return vs, ws, start, span, masks, n_b, blen
+
+
+def batch_means(t_end, values, window, period, *, dt=None, min_batches: int = 2) -> SteadyMean:
+    """Steady mean and batch-means standard error of interval-mean samples.
+
+    Args:
+        t_end: (K,) end time of each sample's interval (s).
+        values: (K,) interval means.
+        window: (start, end) s: only intervals lying wholly inside count.
+        period: s, the correlation period (the lug passage); each batch is the
+            largest whole number of periods that gives at least ``min_batches``
+            batches (at least one period each).
+        dt: (K,) interval lengths (s); default from the differences of t_end
+            (the first interval then takes the second's length).
+    Returns:
+        SteadyMean.  With fewer than ``min_batches`` whole periods in the
+        window, se is NaN and n_batches says how many there were.
+    """
+    vs, ws, start, span, masks, n_b, blen = _batches(t_end, values, window, period, dt,
+                                                     min_batches)
+    mean = float(np.sum(vs * ws) / np.sum(ws))
+    if not masks:
+        return SteadyMean(mean, math.nan, (start, start + span), n_b, blen)
+    means = np.asarray([np.sum(vs[m] * ws[m]) / np.sum(ws[m]) for m in masks])
     se = float(np.std(means, ddof=1) / math.sqrt(len(means))) if len(means) >= 2 else math.nan
     return SteadyMean(mean, se, (start, start + n_b * blen), len(means), blen)
+
+
+def ratio_means(t_end, numerator, denominator, window, period, *, dt=None,
+                min_batches: int = 2) -> SteadyMean:
+    """Steady ratio of two interval-mean series, mean(numerator) /
+    mean(denominator) over the window (the ratio of the means, not the mean
+    of the per-interval ratios, which a denominator near zero in one
+    interval would dominate), with the batch-means standard error of the
+    batch ratios (the batches of batch_means).  Arguments as batch_means;
+    numerator, denominator: (K,).  An interval counts where both are finite.
+    Raises InputError where the denominator's window mean is zero."""
+    num = _as_float_array("numerator", numerator)
+    den = _as_float_array("denominator", denominator)
+    if num.shape != den.shape:
+        raise InputError(f"denominator must have the numerator's shape {num.shape}, got "
+                         f"{den.shape}")
+    both = np.where(np.isfinite(num) & np.isfinite(den), 0.0, np.nan)
+    n, w, start, span, masks, n_b, blen = _batches(t_end, num + both, window, period, dt,
+                                                   min_batches, "numerator")
+    d = _batches(t_end, den + both, window, period, dt, min_batches, "denominator")[0]
+    if np.sum(d * w) == 0.0:
+        raise InputError("the denominator's mean over the window is 0: no ratio")
+    mean = float(np.sum(n * w) / np.sum(d * w))
+    if not masks:
+        return SteadyMean(mean, math.nan, (start, start + span), n_b, blen)
+    r = np.asarray([np.sum(n[m] * w[m]) / np.sum(d[m] * w[m]) for m in masks])
+    se = float(np.std(r, ddof=1) / math.sqrt(len(r))) if len(r) >= 2 else math.nan
+    return SteadyMean(mean, se, (start, start + n_b * blen), len(r), blen)
 
 
 def differs(a: SteadyMean, b: SteadyMean, k: float = 2.0) -> bool:
