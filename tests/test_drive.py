@@ -356,7 +356,9 @@ def test_power_into_the_contacts_is_what_the_snow_and_the_contacts_dissipate(dri
     into = st["contact_power"].mean
     parts = {k: st[k].mean for k in ("friction_power", "contact_damping_power",
                                      "plastic_power", "viscous_power")}
-    print("power into the contacts", into, "W;", parts)
+    print(f"rim power {st['rim_power'].mean:.1f} W, drawbar power {st['drawbar_power'].mean:.1f}"
+          f" W, tractive efficiency {st['tractive_efficiency'].mean:.4f}; power into the "
+          f"contacts {into:.1f} W: " + ", ".join(f"{k} {v:.1f} W" for k, v in parts.items()))
     assert into > 0.0 and all(v >= 0.0 for v in parts.values())
     assert sum(parts.values()) == pytest.approx(into, rel=0.05)
     numerical = parts["viscous_power"] + parts["contact_damping_power"]
