@@ -221,6 +221,23 @@ def test_rut_profile_of_an_untouched_bed_is_flat_and_a_cleared_bin_reads_the_flo
     assert depth[k] == pytest.approx(cfg.depth - layer, rel=1e-9)   # one layer left
 
 
+def test_rolling_radius_lies_between_the_loaded_and_unloaded_radius_and_holds(drive):
+    """The effective rolling radius of a pneumatic tire (zero mean rim torque
+    on a rigid road) lies between its loaded radius (axle height) and its
+    unloaded radius.  It is a property of the tire: the zero-torque sweep
+    gives it within 0.3 % whatever the sweep's length (the old free-spin mean
+    moved by 5 % with its window, 289.9 / 304.0 mm at 30 / 80 ms, because
+    the free rim rattles; docs/drive.md section 1)."""
+    from snowtire.drive import rolling_radius
+    cfg, res, _ = drive
+    rr = rolling_radius(cfg, roll_time=cfg.rolling_time)      # the drive's (cached)
+    print("rolling radius", rr)
+    assert rr["loaded_radius"] < rr["radius"] < rr["unloaded_radius"]
+    assert res.info["radius"] == pytest.approx(rr["radius"], rel=1e-12)
+    short = rolling_radius(cfg, roll_time=0.02)
+    assert short["radius"] == pytest.approx(rr["radius"], rel=3e-3)
+
+
 def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):
     cfg, res, _ = drive
     st = res.steady

@@ -682,18 +682,44 @@ class _Rim:
 
 
 # ------------------------------------------------------- rolling radius
+#: the zero-torque sweep of the rolling radius: the sweep's half-range in
+#: radius (-) about the first estimate, and the start of each leg left out
+#: of the fit (s)
+ROLLING_SWEEP_RANGE = 0.03
+ROLLING_SWEEP_SKIP = 0.005
+
+
 def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: float = 0.01,
                    roll_time: float = 0.03) -> dict:
-    """Effective rolling radius R = v / omega (m) of the tire rolling freely
-    (zero rim torque) on bare rigid pavement at cfg's load, pressure and
-    speed (tire-road friction 0.8 / 0.5, paper section 4.1).  Cached in
-    memory and in ``cache_dir()``.  Returns {"radius", "unloaded_radius",
-    "loaded_radius" (axle height above the road), "omega", "wall_time"} (SI)."""
+    """Effective rolling radius R = v / omega_0 (m) of the tire on bare rigid
+    pavement at cfg's load, pressure and speed (tire-road friction 0.8 / 0.5,
+    paper section 4.1): omega_0 is the spin at which the mean rim torque is
+    zero (free rolling in the mean).
+
+    The spin is prescribed, not left free: a free rim rattles against the
+    tire's torsional stiffness (no damping in the rubber), with the spin
+    swinging by +-40 % every few ms, so a mean over a short window is off by
+    up to 6 % in R (docs/drive.md section 1).  After the ramp at the classic
+    estimate R_g (loaded radius + a third of the deflection), the spin
+    sweeps linearly from v / (R_g (1 - r)) to v / (R_g (1 + r)) and back,
+    r = ROLLING_SWEEP_RANGE, each leg over 2 ``roll_time`` (s), and the rim
+    torque (interval means over CONTROL_INTERVAL) is fitted by least squares
+    as T = a + b omega + c sign(d omega/dt) (c: the lag of the torque behind
+    the sweep, opposite on the two legs), the first ROLLING_SWEEP_SKIP of
+    each leg left out.  omega_0 = -a / b.
+
+    Cached in memory and in ``cache_dir()``.  Returns {"radius",
+    "unloaded_radius", "loaded_radius" (axle height above the road at speed),
+    "omega" (rad/s), "torque_slope" (b, N m s/rad), "torque_lag" (c, N m),
+    "torque_residual_rms" (N m), "wall_time" (s)} (SI).  Raises
+    RuntimeError where the torque does not fall with the spin's radius or
+    the radius lies outside the loaded-to-unloaded radius."""
     cfg = _config(cfg)
     settle_time = positive("settle_time", settle_time, "s")
     ramp_time = positive("ramp_time", ramp_time, "s")
     roll_time = positive("roll_time", roll_time, "s")
-    key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time)
+    key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time,
+                                 "zero-torque sweep", ROLLING_SWEEP_RANGE, ROLLING_SWEEP_SKIP)
     return _cached(key, ".json",
                    lambda: _free_rolling(cfg, settle_time, ramp_time, roll_time),
                    lambda path: json.loads(path.read_text()),
@@ -702,52 +728,86 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
 
 def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
                   roll_time: float) -> dict:
-    """The free-rolling run of ``rolling_radius`` (uncached)."""
+    """The zero-torque sweep of ``rolling_radius`` (uncached)."""
     t_wall = _time.perf_counter()
     tire = _ready_tire(cfg)
     outer = tire.mesh.node_sets["outer"]
     x = np.asarray(tire.core.x)
     r_free = lug_tip_radius(x, outer)
     z_road = float(x[outer, 2].min()) - cfg.gap
+    c = tire.core
+    leg = 2.0 * roll_time
     sim = Simulation(dim=3)
     sim.add_tire(tire)
-    length = cfg.speed * (0.5 * ramp_time + roll_time) + 0.6
+    length = cfg.speed * (0.5 * ramp_time + 2.0 * leg) + 0.6
     sim.add_pavement((-0.3, -0.2, z_road - 0.05), (length, 0.2, z_road), segment_size=0.02)
     sim.add_contact("tire", "pavement", name="tire_pavement")
     rim = _Rim(tire, cfg)
-    p = tire.core.params
+    p = c.params
     p.mass_damping = SETTLE_MASS_DAMPING
-    tire.core.params = p
-    t = 0.0
-    guess = r_free
-    omegas = []
-    t_end = settle_time + ramp_time + roll_time
-    while t < t_end - 1e-12:
-        if t < settle_time:
-            rim.set(0.0, 0.0, _smooth(t / (0.6 * settle_time)))
-        else:
-            if t >= settle_time and p.mass_damping > 0:
-                p.mass_damping = 0.0
-                tire.core.params = p
-                # first guess of the rolling radius: loaded radius + a third
-                # of the deflection (a classic approximation); the spin is
-                # free after the ramp and finds the true one
-                loaded = float(tire.core.rigid_center[2]) - z_road
-                guess = loaded + (r_free - loaded) / 3.0
-            s = _smooth((t - settle_time) / ramp_time)
-            v = cfg.speed * s
-            if t < settle_time + ramp_time:
-                rim.set(v, v / guess, 1.0)
-            else:
-                rim.set(cfg.speed, None, 1.0)
-        sim.advance(until=t + CONTROL_INTERVAL, record_every=10**9)
+    c.params = p
+    samples = []     # (spin rad/s, its rate sign, mean torque N m) per control interval
+
+    def run(until, spin, record=None):
+        while sim.time < until - 1e-12:
+            t = sim.time
+            w = spin(t)
+            rim.set(cfg.speed if w is not None and t >= settle_time else speed(t), w, load(t))
+            i0, e0 = float(c.rigid_reaction_impulse[4]), float(c.rigid_elapsed)
+            sim.advance(until=min(t + CONTROL_INTERVAL, until), record_every=10**9)
+            if record is not None and t >= record[0]:
+                de = float(c.rigid_elapsed) - e0
+                if de > 0:
+                    samples.append((w, record[1],
+                                    (float(c.rigid_reaction_impulse[4]) - i0) / de))
+
+    def load(t):
+        return _smooth(t / (0.6 * settle_time)) if t < settle_time else 1.0
+
+    def speed(t):
+        return cfg.speed * _smooth((t - settle_time) / ramp_time) if t >= settle_time else 0.0
+
+    run(settle_time, lambda t: 0.0)
+    p.mass_damping = 0.0
+    c.params = p
+    loaded = float(c.rigid_center[2]) - z_road
+    guess = loaded + (r_free - loaded) / 3.0     # the classic estimate
+    t_ramp = settle_time + ramp_time
+    while sim.time < t_ramp - 1e-12:              # speed and spin ramp together
         t = sim.time
-        if t > settle_time + ramp_time + 0.4 * roll_time:
-            omegas.append(float(tire.core.rigid_velocity[4]))
-    omega = float(np.mean(omegas))
-    return {"radius": cfg.speed / omega, "unloaded_radius": r_free,
-            "loaded_radius": float(tire.core.rigid_center[2]) - z_road, "omega": omega,
-            "wall_time": _time.perf_counter() - t_wall}
+        rim.set(speed(t), speed(t) / guess, 1.0)
+        sim.advance(until=min(t + CONTROL_INTERVAL, t_ramp), record_every=10**9)
+    w_hi = cfg.speed / (guess * (1.0 - ROLLING_SWEEP_RANGE))
+    w_lo = cfg.speed / (guess * (1.0 + ROLLING_SWEEP_RANGE))
+    w_g = cfg.speed / guess
+    t0 = sim.time                                 # from the estimate up to w_hi
+    run(t0 + 0.5 * leg, lambda t: w_g + (w_hi - w_g) * (t - t0) / (0.5 * leg))
+    t1 = sim.time                                 # down to w_lo, then back up
+    run(t1 + leg, lambda t: w_hi + (w_lo - w_hi) * (t - t1) / leg,
+        record=(t1 + ROLLING_SWEEP_SKIP, -1.0))
+    t2 = sim.time
+    run(t2 + leg, lambda t: w_lo + (w_hi - w_lo) * (t - t2) / leg,
+        record=(t2 + ROLLING_SWEEP_SKIP, 1.0))
+    w, sgn, torque = (np.array(v) for v in zip(*samples))
+    A = np.column_stack([np.ones_like(w), w - w_g, sgn])
+    (a, b, lag), *_ = np.linalg.lstsq(A, torque, rcond=None)
+    rms = float(np.sqrt(np.mean((torque - A @ np.array([a, b, lag])) ** 2)))
+    loaded = float(c.rigid_center[2]) - z_road       # at speed
+    if not b > 0.0:
+        raise RuntimeError(f"the rim torque does not rise with the spin in the rolling-radius "
+                           f"sweep (slope {b:.4g} N m s/rad, residual {rms:.4g} N m)")
+    omega = w_g - a / b
+    radius = cfg.speed / omega
+    # the effective rolling radius of a pneumatic tire lies between its loaded
+    # and unloaded radius (1 % above, for growth at speed)
+    if not loaded <= radius <= 1.01 * r_free:
+        raise RuntimeError(f"the rolling radius {radius:.5g} m lies outside the loaded "
+                           f"{loaded:.5g} m to unloaded {r_free:.5g} m radius (the sweep "
+                           f"covered {guess * (1 - ROLLING_SWEEP_RANGE):.5g}-"
+                           f"{guess * (1 + ROLLING_SWEEP_RANGE):.5g} m)")
+    return {"radius": radius, "unloaded_radius": r_free, "loaded_radius": loaded,
+            "omega": omega, "torque_slope": float(b), "torque_lag": float(lag),
+            "torque_residual_rms": rms, "wall_time": _time.perf_counter() - t_wall}
 
 
 # ------------------------------------------------------------ the result
