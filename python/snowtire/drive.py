@@ -201,11 +201,10 @@ class DriveConfig:
         proportion as the ground takes the load); gap (m, initial clearance
         of the lug tips above the snow); output_interval (s).
     Output: paraview_every (s; 0: no ParaView series).
-    Rolling radius: rolling_time (s of free rolling in the ``rolling_radius``
-        run; its spin is averaged over the last 60 %).  30 ms settles the
-        resolution-0.5 tire (289.9 mm); the resolution-1 tire needs longer:
-        320.9 mm after 30 ms, above the unloaded 300.2 mm, but 297.2 mm after
-        80 ms, so ``paper()`` uses 0.08 s.
+    Rolling radius: rolling_time (s): each leg of the ``rolling_radius``
+        zero-torque sweep lasts 2 rolling_time.  The sweep's radius holds
+        within 0.3 % from 20 to 50 ms (291.6 / 291.7 / 290.8 mm at 20 / 30 /
+        50 ms; docs/drive.md section 1); ``paper()`` keeps 0.08 s.
     """
 
     tread: str = "radial"
@@ -687,6 +686,10 @@ class _Rim:
 #: of the fit (s)
 ROLLING_SWEEP_RANGE = 0.03
 ROLLING_SWEEP_SKIP = 0.005
+#: the shortest sweep leg (s): legs of 40-100 ms agree within 0.3 % at the
+#: reduced set-up, legs of 20 and 30 ms gave 299.1 and 281.2 mm (the torque's
+#: lag and the tread ring's ringing no longer average out)
+ROLLING_MIN_LEG = 0.04
 
 
 def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: float = 0.01,
@@ -702,7 +705,8 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
     up to 6 % in R (docs/drive.md section 1).  After the ramp at the classic
     estimate R_g (loaded radius + a third of the deflection), the spin
     sweeps linearly from v / (R_g (1 - r)) to v / (R_g (1 + r)) and back,
-    r = ROLLING_SWEEP_RANGE, each leg over 2 ``roll_time`` (s), and the rim
+    r = ROLLING_SWEEP_RANGE, each leg over 2 ``roll_time`` (s; at least
+    ROLLING_MIN_LEG), and the rim
     torque (interval means over CONTROL_INTERVAL) is fitted by least squares
     as T = a + b omega + c sign(d omega/dt) (c: the lag of the torque behind
     the sweep, opposite on the two legs), the first ROLLING_SWEEP_SKIP of
@@ -719,7 +723,8 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
     ramp_time = positive("ramp_time", ramp_time, "s")
     roll_time = positive("roll_time", roll_time, "s")
     key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time,
-                                 "zero-torque sweep", ROLLING_SWEEP_RANGE, ROLLING_SWEEP_SKIP)
+                                 "zero-torque sweep", ROLLING_SWEEP_RANGE, ROLLING_SWEEP_SKIP,
+                                 ROLLING_MIN_LEG)
     return _cached(key, ".json",
                    lambda: _free_rolling(cfg, settle_time, ramp_time, roll_time),
                    lambda path: json.loads(path.read_text()),
@@ -736,7 +741,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
     r_free = lug_tip_radius(x, outer)
     z_road = float(x[outer, 2].min()) - cfg.gap
     c = tire.core
-    leg = 2.0 * roll_time
+    leg = max(2.0 * roll_time, ROLLING_MIN_LEG)
     sim = Simulation(dim=3)
     sim.add_tire(tire)
     length = cfg.speed * (0.5 * ramp_time + 2.0 * leg) + 0.6
