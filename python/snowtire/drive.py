@@ -744,7 +744,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
     leg = max(2.0 * roll_time, ROLLING_MIN_LEG)
     sim = Simulation(dim=3)
     sim.add_tire(tire)
-    length = cfg.speed * (0.5 * ramp_time + 2.0 * leg) + 0.6
+    length = cfg.speed * (0.5 * ramp_time + 2.5 * leg) + 0.6   # half a leg up, two legs
     sim.add_pavement((-0.3, -0.2, z_road - 0.05), (length, 0.2, z_road), segment_size=0.02)
     sim.add_contact("tire", "pavement", name="tire_pavement")
     rim = _Rim(tire, cfg)
