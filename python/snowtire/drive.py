@@ -757,7 +757,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
         while sim.time < until - 1e-12:
             t = sim.time
             w = spin(t)
-            rim.set(cfg.speed if w is not None and t >= settle_time else speed(t), w, load(t))
+            rim.set(speed(t), w, load(t))
             i0, e0 = float(c.rigid_reaction_impulse[4]), float(c.rigid_elapsed)
             sim.advance(until=min(t + CONTROL_INTERVAL, until), record_every=10**9)
             if record is not None and t >= record[0]:
@@ -777,11 +777,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
     c.params = p
     loaded = float(c.rigid_center[2]) - z_road
     guess = loaded + (r_free - loaded) / 3.0     # the classic estimate
-    t_ramp = settle_time + ramp_time
-    while sim.time < t_ramp - 1e-12:              # speed and spin ramp together
-        t = sim.time
-        rim.set(speed(t), speed(t) / guess, 1.0)
-        sim.advance(until=min(t + CONTROL_INTERVAL, t_ramp), record_every=10**9)
+    run(settle_time + ramp_time, lambda t: speed(t) / guess)   # speed and spin ramp together
     w_hi = cfg.speed / (guess * (1.0 - ROLLING_SWEEP_RANGE))
     w_lo = cfg.speed / (guess * (1.0 + ROLLING_SWEEP_RANGE))
     w_g = cfg.speed / guess
@@ -1212,9 +1208,10 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     return res
 
 
-def _energy_marks(sim, tire) -> dict:
-    """The cumulative energies (J) of POWER_RATES at this instant."""
-    e_s = sim.snow.energies()
+def _energy_marks(sim, tire, e_s=None) -> dict:
+    """The cumulative energies (J) of POWER_RATES at this instant (e_s: the
+    snow's energies() when the caller has them)."""
+    e_s = sim.snow.energies() if e_s is None else e_s
     out = {"tire_contact_work": tire.core.contact_work(),
            "snow_plastic_dissipation": e_s["plastic"], "snow_viscous_dissipation": e_s["viscous"],
            "contact_friction_dissipation": 0.0, "contact_damping_dissipation": 0.0}
@@ -1267,12 +1264,10 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
     gross = torque / radius
     e_t = tire.body.energies()
     e_s = sim.snow.energies()
-    ce = {k: 0.0 for k in ("friction", "damping", "stored")}
-    for h in sim.contacts.values():
-        en = h.core.energy
-        ce["friction"] += en.friction_dissipation
-        ce["damping"] += en.damping_dissipation
-        ce["stored"] += en.stored
+    marks = _energy_marks(sim, tire, e_s)
+    ce = {"friction": marks["contact_friction_dissipation"],
+          "damping": marks["contact_damping_dissipation"],
+          "stored": sum(h.core.energy.stored for h in sim.contacts.values())}
     v, om = c.rigid_velocity[0], c.rigid_velocity[4]
     speed2 = np.sum(np.asarray(sim.snow.velocities) ** 2, axis=1)   # (n,) m^2/s^2
     return {
@@ -1301,7 +1296,7 @@ def _row(cfg, sim, tire, geo, radius, prev, cur) -> dict:
         "external_work": (e_t["external_work"] - c.contact_work() + e_s["gravity_work"]
                           + e_s["frozen_boundary_work"]),
         "snow_frozen_kinetic": e_s["frozen_kinetic"],
-        "tire_contact_work": c.contact_work(),
+        "tire_contact_work": marks["tire_contact_work"],
         "snow_frozen_boundary_work": e_s["frozen_boundary_work"],
         "frozen_particles": sim.snow.n_frozen,
         # the fastest snow particle at the record (a point value): the lugs
