@@ -75,7 +75,7 @@ def main() -> None:
     if args.run_out > 0:
         cfg = replace(cfg, run_out_time=args.run_out)   # refused if the bed is too short
     t0 = time.perf_counter()
-    rolling_radius(cfg, roll_time=cfg.rolling_time)
+    rr = rolling_radius(cfg, roll_time=cfg.rolling_time)
     setup = time.perf_counter() - t0
     res = run_drive(cfg)
     info = res.info
@@ -85,6 +85,9 @@ def main() -> None:
         "particles": info["particles"], "elements": info["elements"],
         "simulated_s": cfg.duration, "wall_time_s": info["wall_time_s"],
         "setup_inflation_and_rolling_radius_s": setup,
+        "rolling_radius": {k: rr[k] for k in ("radius", "radius_se", "unloaded_radius",
+                                              "loaded_radius", "torque_mode_frequency",
+                                              "wall_time")},
         "steps": info["steps"], "dt_s": info["dt_s"], "ratio": info["ratio"],
         "time_split_s": info["time_split_s"],
         "particle_steps_per_s": info["particles"] * info["steps"]["snow"]
@@ -99,7 +102,8 @@ def main() -> None:
                 "run_out": info["run_out"]},
         "units": {"net_traction": "N", "gross_traction": "N", "motion_resistance": "N",
                   "sinkage": "m", "adhesion": "-", "gross_adhesion": "-", "vertical_force": "N",
-                  "mean_depth": "m", "tractive_efficiency": "-", **{k: "W" for k in POWERS}},
+                  "mean_depth": "m", "tractive_efficiency": "-", **{k: "W" for k in POWERS},
+                  "rolling_radius": "m (torque_mode_frequency Hz, wall_time s)"},
         "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "fe_thread_scaling": fe_thread_scaling(cfg),
     }

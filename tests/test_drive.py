@@ -235,7 +235,38 @@ def test_rolling_radius_lies_between_the_loaded_and_unloaded_radius_and_holds(dr
     assert rr["loaded_radius"] < rr["radius"] < rr["unloaded_radius"]
     assert res.info["radius"] == pytest.approx(rr["radius"], rel=1e-12)
     short = rolling_radius(cfg, roll_time=0.02)
-    assert short["radius"] == pytest.approx(rr["radius"], rel=3e-3)
+    print("shorter sweep", short)
+    # precise enough for the slip: 1 % in R moves S_R = 0.2 by 0.008
+    for r in (rr, short):
+        assert r["radius_se"] < 0.01 * r["radius"]
+    band = 2.0 * np.hypot(rr["radius_se"], short["radius_se"])
+    assert abs(short["radius"] - rr["radius"]) < min(band, 5e-3 * rr["radius"])
+
+
+def test_zero_torque_sweep_fit_recovers_the_spin_under_an_undamped_torsional_mode():
+    """Synthetic sweep with a known zero-torque spin: a line in the spin, a lag
+    on each leg, and a 97 Hz ringing 4x the line's range with a new phase on
+    each leg (the measured torque at the reduced set-up).  The fit with the
+    mode recovers omega_0 exactly; the fit without it does not, which is why
+    the mode is in the fit."""
+    from snowtire.drive import fit_zero_torque_sweep
+    dt, leg, w0, wg, b, lag, f = 1e-4, 0.035, 28.4, 28.6, 450.0, -250.0, 97.5
+    t = np.arange(0.0, 2 * leg, dt)
+    down = t < leg
+    w = np.where(down, 29.5 - 1.8 * t / leg, 27.7 + 1.8 * (t - leg) / leg)
+    sgn = np.where(down, -1.0, 1.0)
+    ring = np.where(down, 2300.0 * np.sin(2 * np.pi * f * t + 0.4),
+                    1800.0 * np.cos(2 * np.pi * f * t - 1.1))
+    torque = b * (w - w0) + lag * sgn + ring
+    fit = fit_zero_torque_sweep(t, w, sgn, torque, wg, 0.015)
+    assert fit["mode_frequency"] == f
+    assert fit["omega"] == pytest.approx(w0, rel=1e-9)
+    assert fit["slope"] == pytest.approx(b, rel=1e-9)
+    assert fit["lag"] == pytest.approx(lag, rel=1e-9)
+    assert fit["residual_rms"] < 1e-6 and fit["omega_se"] < 1e-9
+    plain = fit_zero_torque_sweep(t, w, sgn, torque, wg, 0.015, band=None)
+    assert abs(plain["omega"] - w0) > 1e-3 * w0          # 0.19 % off here, 0.3 % on the drive
+    assert plain["omega_se"] > 10 * fit["omega_se"]
 
 
 def test_vertical_contact_forces_sum_to_the_rim_support_plus_weight(drive):
@@ -419,12 +450,18 @@ def test_free_rolling_net_traction_is_minus_a_small_rolling_resistance(drive_cac
 
 @pytest.mark.slow
 def test_traction_and_sinkage_rise_with_load(drive_cache, drive):
+    # The paper's span, 4535 -> 5075 N (+12 %), does not resolve the net
+    # traction with one 60 ms drive each: over three lattice shifts the 5075 N
+    # drive reads 1086 / 1019 / 944 N (spread 71 N), the default 916 N, so the
+    # rise of about 130 N lies inside 2 sqrt(SE1^2 + SE2^2).  The span checked
+    # is therefore 12 % either side of the default load (docs/drive.md section 2).
     from snowtire.stats import differs
+    light = _run(DriveConfig(load=3985.0))
     heavy = _run(DriveConfig(load=5075.0))     # the paper's largest load
     base = drive[1]
     for key in ("net_traction", "sinkage"):
-        a, b = base.steady[key], heavy.steady[key]
-        print(key, a, b)
+        a, m, b = light.steady[key], base.steady[key], heavy.steady[key]
+        print(key, "at 3985 / 4535 / 5075 N:", a, m, b)
         assert b.mean > a.mean and differs(a, b)
 
 

@@ -249,7 +249,16 @@ def drive(args) -> dict:
     rse = "n/a" if math.isnan(rse) else f"{rse * 1e3:.3g}"
     print(f"  {'rut depth':<26} {r.rut.get('mean_depth', float('nan')) * 1e3:10.4g} mm   "
           f"(SE {rse}, {r.rut.get('mean_depth_batches', 0)} batches; {rest})")
-    print(f"  {'effective radius':<26} {info['radius'] * 1e3:10.4g} mm ({info['radius_kind']})")
+    rr = info.get("rolling_radius_run") or {}
+    kind = info["radius_kind"]
+    slip = r.config.get("slip")
+    if "radius_se" in rr and slip is not None:
+        # the sweep's jackknife SE and the slip it moves: dS/dR = (1 - S)/R
+        # (driving), (1 + S)/R (SAE)
+        lever = 1.0 - slip if r.config.get("slip_definition") == "driving" else 1.0 + slip
+        kind += (f"; SE {rr['radius_se'] * 1e3:.2g} mm, slip "
+                 f"+-{lever * rr['radius_se'] / rr['radius']:.1g}")
+    print(f"  {'effective radius':<26} {info['radius'] * 1e3:10.4g} mm ({kind})")
     steps = ", ".join(f"{n} {info['steps'][n]} x {info['dt_s'][n]:.3g} s"
                       for n in info["steps"] if n != "pavement")
     print(f"steps: {steps}; wall time {info['wall_time_s']:.1f} s")

@@ -690,6 +690,89 @@ ROLLING_SWEEP_SKIP = 0.005
 #: reduced set-up, legs of 20 and 30 ms gave 299.1 and 281.2 mm (the torque's
 #: lag and the tread ring's ringing no longer average out)
 ROLLING_MIN_LEG = 0.04
+#: the band (Hz) searched for the tire's torsional mode in the sweep's torque
+#: (measured 97 Hz at resolution 0.5, 85 Hz at resolution 1)
+ROLLING_MODE_BAND = (40.0, 250.0)
+
+
+def fit_zero_torque_sweep(time, omega, sign, torque, omega_guess, period,
+                          band=ROLLING_MODE_BAND) -> dict:
+    """The zero-torque spin of a rolling-radius sweep (``rolling_radius``).
+
+    Fits the rim torque by least squares as
+    T = a + b (omega - omega_guess) + c sign + [p_l cos(2 pi f t) +
+    q_l sin(2 pi f t)] on each leg l: a line in the spin, the torque's lag
+    behind the sweep (c, opposite on the two legs), and the tire's undamped
+    torsional mode, a sinusoid of its own amplitude and phase on each leg
+    (the sweep's turn excites it anew).  f is the frequency in ``band`` (Hz,
+    0.5 Hz steps) that leaves the least residual.  The spin of zero mean
+    torque is omega_guess - a / b.
+
+    Args:
+        time: (K,) sample times (s).
+        omega: (K,) the prescribed spin (rad/s).
+        sign: (K,) the sign of d omega / dt: -1 on the falling leg, +1 on
+            the rising one.
+        torque: (K,) interval-mean rim torque (N m).
+        omega_guess: the spin the line is centred on (rad/s).
+        period: the lug passage (s): the jackknife deletes one whole lug
+            passage of one leg at a time.
+        band: (low, high) Hz searched for the mode; None: no mode term.
+    Returns:
+        {"omega" (rad/s), "omega_se" (rad/s, delete-one-block jackknife),
+        "slope" (b, N m s/rad), "lag" (c, N m), "mode_frequency" (Hz; NaN
+        without a mode), "residual_rms" (N m), "blocks" (-)}.
+    Raises InputError for arrays of different shapes, fewer than 8 samples,
+    non-finite values, or a sign other than -1 / +1 with both legs present.
+    """
+    t = finite_array("time", time, shape=(None,), unit="s")
+    n_s = t.size
+    w = finite_array("omega", omega, shape=(n_s,), unit="rad/s")
+    sgn = finite_array("sign", sign, shape=(n_s,))
+    T = finite_array("torque", torque, shape=(n_s,), unit="N m")
+    if n_s < 8:
+        raise InputError(f"time must hold at least 8 samples, got {n_s}")
+    if not (np.all(np.abs(sgn) == 1.0) and np.any(sgn < 0) and np.any(sgn > 0)):
+        raise InputError("sign must be -1 on the falling and +1 on the rising leg, with both "
+                         f"legs present, got the values {np.unique(sgn)}")
+    omega_guess = positive("omega_guess", omega_guess, "rad/s")
+    period = positive("period", period, "s")
+    legs = (sgn < 0, sgn > 0)
+
+    def design(f):
+        cols = [np.ones_like(w), w - omega_guess, sgn]
+        if f is not None:
+            for m in legs:
+                cols += [np.where(m, np.cos(2.0 * np.pi * f * t), 0.0),
+                         np.where(m, np.sin(2.0 * np.pi * f * t), 0.0)]
+        return np.column_stack(cols)
+
+    def solve(A, m=slice(None)):
+        x, *_ = np.linalg.lstsq(A[m], T[m], rcond=None)
+        return x, float(np.sqrt(np.mean((T[m] - A[m] @ x) ** 2)))
+
+    def zero(x):
+        return omega_guess - x[0] / x[1] if x[1] != 0.0 else math.nan
+
+    f_best = None
+    if band is not None:
+        lo, hi = (positive("band", v, "Hz") for v in band)
+        if not hi > lo:
+            raise InputError(f"band must rise, got {band!r} Hz")
+        rms = {float(f): solve(design(f))[1] for f in np.arange(lo, hi + 1e-9, 0.5)}
+        f_best = min(rms, key=rms.get)
+    A = design(f_best)
+    x, res = solve(A)
+    # jackknife blocks: whole lug passages counted from each leg's start
+    t0 = np.where(legs[0], t[legs[0]].min(), t[legs[1]].min())
+    block = np.floor((t - t0) / period).astype(int) * 2 + (sgn > 0)
+    ids = np.unique(block)
+    drop = np.array([zero(solve(A, block != k)[0]) for k in ids])
+    n = len(ids)
+    se = float(np.sqrt((n - 1) / n * np.sum((drop - drop.mean()) ** 2))) if n > 1 else math.nan
+    return {"omega": float(zero(x)), "omega_se": se, "slope": float(x[1]), "lag": float(x[2]),
+            "mode_frequency": math.nan if f_best is None else f_best,
+            "residual_rms": res, "blocks": n}
 
 
 def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: float = 0.01,
@@ -710,12 +793,19 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
     torque (interval means over CONTROL_INTERVAL) is fitted by least squares
     as T = a + b omega + c sign(d omega/dt) (c: the lag of the torque behind
     the sweep, opposite on the two legs), the first ROLLING_SWEEP_SKIP of
-    each leg left out.  omega_0 = -a / b.
+    each leg left out.  omega_0 = -a / b.  The fit also carries the tire's
+    torsional mode (the tread ring ringing against the prescribed rim spin,
+    about 97 Hz at resolution 0.5 and 85 Hz at 1, undamped), a sinusoid of
+    its own amplitude and phase on each leg at the frequency that fits best:
+    it holds about 4/5 of the torque's variance, and without it the radius
+    scatters by 2-8 mm (``fit_zero_torque_sweep``; docs/drive.md section 1).
 
     Cached in memory and in ``cache_dir()``.  Returns {"radius",
     "unloaded_radius", "loaded_radius" (axle height above the road at speed),
-    "omega" (rad/s), "torque_slope" (b, N m s/rad), "torque_lag" (c, N m),
-    "torque_residual_rms" (N m), "wall_time" (s)} (SI).  Raises
+    "omega" (rad/s), "radius_se" (m, jackknife over lug passages),
+    "torque_slope" (b, N m s/rad), "torque_lag" (c, N m),
+    "torque_mode_frequency" (Hz), "torque_residual_rms" (N m), "wall_time"
+    (s)} (SI).  Raises
     RuntimeError where the torque does not fall with the spin's radius or
     the radius lies outside the loaded-to-unloaded radius."""
     cfg = _config(cfg)
@@ -723,8 +813,9 @@ def rolling_radius(cfg: DriveConfig, *, settle_time: float = 0.02, ramp_time: fl
     ramp_time = positive("ramp_time", ramp_time, "s")
     roll_time = positive("roll_time", roll_time, "s")
     key = "rolling-" + _tire_key(cfg, cfg.load, cfg.speed, settle_time, ramp_time, roll_time,
-                                 "zero-torque sweep", ROLLING_SWEEP_RANGE, ROLLING_SWEEP_SKIP,
-                                 ROLLING_MIN_LEG)
+                                 "zero-torque sweep with the torsional mode",
+                                 ROLLING_SWEEP_RANGE, ROLLING_SWEEP_SKIP, ROLLING_MIN_LEG,
+                                 ROLLING_MODE_BAND)
     return _cached(key, ".json",
                    lambda: _free_rolling(cfg, settle_time, ramp_time, roll_time),
                    lambda path: json.loads(path.read_text()),
@@ -751,7 +842,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
     p = c.params
     p.mass_damping = SETTLE_MASS_DAMPING
     c.params = p
-    samples = []     # (spin rad/s, its rate sign, mean torque N m) per control interval
+    samples = []     # (time s, spin rad/s, its rate sign, mean torque N m) per control interval
 
     def run(until, spin, record=None):
         while sim.time < until - 1e-12:
@@ -763,7 +854,7 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
             if record is not None and t >= record[0]:
                 de = float(c.rigid_elapsed) - e0
                 if de > 0:
-                    samples.append((w, record[1],
+                    samples.append((t, w, record[1],
                                     (float(c.rigid_reaction_impulse[4]) - i0) / de))
 
     def load(t):
@@ -789,15 +880,14 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
     t2 = sim.time
     run(t2 + leg, lambda t: w_lo + (w_hi - w_lo) * (t - t2) / leg,
         record=(t2 + ROLLING_SWEEP_SKIP, 1.0))
-    w, sgn, torque = (np.array(v) for v in zip(*samples))
-    A = np.column_stack([np.ones_like(w), w - w_g, sgn])
-    (a, b, lag), *_ = np.linalg.lstsq(A, torque, rcond=None)
-    rms = float(np.sqrt(np.mean((torque - A @ np.array([a, b, lag])) ** 2)))
+    ts, w, sgn, torque = (np.array(v) for v in zip(*samples))
+    fit = fit_zero_torque_sweep(ts, w, sgn, torque, w_g, _lug_period(w_g))
+    b, rms = fit["slope"], fit["residual_rms"]
     loaded = float(c.rigid_center[2]) - z_road       # at speed
     if not b > 0.0:
         raise RuntimeError(f"the rim torque does not rise with the spin in the rolling-radius "
                            f"sweep (slope {b:.4g} N m s/rad, residual {rms:.4g} N m)")
-    omega = w_g - a / b
+    omega = fit["omega"]
     radius = cfg.speed / omega
     # the effective rolling radius of a pneumatic tire lies between its loaded
     # and unloaded radius (1 % above, for growth at speed)
@@ -807,8 +897,10 @@ def _free_rolling(cfg: DriveConfig, settle_time: float, ramp_time: float,
                            f"covered {guess * (1 - ROLLING_SWEEP_RANGE):.5g}-"
                            f"{guess * (1 + ROLLING_SWEEP_RANGE):.5g} m)")
     return {"radius": radius, "unloaded_radius": r_free, "loaded_radius": loaded,
-            "omega": omega, "torque_slope": float(b), "torque_lag": float(lag),
-            "torque_residual_rms": rms, "wall_time": _time.perf_counter() - t_wall}
+            "omega": omega, "radius_se": radius * fit["omega_se"] / omega,
+            "torque_slope": b, "torque_lag": fit["lag"],
+            "torque_mode_frequency": fit["mode_frequency"], "torque_residual_rms": rms,
+            "wall_time": _time.perf_counter() - t_wall}
 
 
 # ------------------------------------------------------------ the result
@@ -1665,5 +1757,6 @@ def _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out, steady) -> di
 
 __all__ = ["DriveConfig", "DriveResult", "run_drive", "build_drive", "rolling_radius",
            "inflated_positions", "slip_ratio", "rut_profile", "steady_window", "lug_period",
+           "fit_zero_torque_sweep",
            "active_window", "contact_length_estimate", "rut_trace",
            "SERIES_UNITS", "STEADY", "STEADY_RATIOS", "STEADY_UNITS", "TREADS", "SLIP_DEFINITIONS"]

@@ -30,6 +30,7 @@ from snowtire.drive import (
     build_drive,
     build_tire,
     contact_length_estimate,
+    fit_zero_torque_sweep,
     inflated_positions,
     lug_period,
     lug_tip_radius,
@@ -101,6 +102,9 @@ def _drive_result(**over) -> DriveResult:
 
 
 NAN = float("nan")
+# a sound 10-sample sweep (time s, spin rad/s, sign, torque N m) for the fit's cases
+_SWEEP = ([1e-4 * i for i in range(10)], [28.0 + 0.1 * i for i in range(10)],
+          [-1.0] * 5 + [1.0] * 5, [10.0 * i for i in range(10)])
 
 CASES = [
     # ------------------------------------------------------- DriveConfig
@@ -218,6 +222,18 @@ CASES = [
          lambda: active_window(DriveConfig(active_margin=2.0), NAN, 0.3), ("rim_x", "nan")),
     Case("lug_period-still-rim", D + "lug_period", lambda: lug_period(DriveConfig(), 0.0),
          ("omega", "0.0")),
+    Case("fit_zero_torque_sweep-torque-nan", D + "fit_zero_torque_sweep",
+         lambda: fit_zero_torque_sweep(*_SWEEP[:3], [0.0] * 9 + [NAN], 28.0, 0.015),
+         ("torque", "nan")),
+    Case("fit_zero_torque_sweep-short-omega", D + "fit_zero_torque_sweep",
+         lambda: fit_zero_torque_sweep(_SWEEP[0], _SWEEP[1][:4], *_SWEEP[2:], 28.0, 0.015),
+         ("omega", "(10,)")),
+    Case("fit_zero_torque_sweep-one-leg", D + "fit_zero_torque_sweep",
+         lambda: fit_zero_torque_sweep(*_SWEEP[:2], [1.0] * 10, _SWEEP[3], 28.0, 0.015),
+         ("sign", "both")),
+    Case("fit_zero_torque_sweep-band-falls", D + "fit_zero_torque_sweep",
+         lambda: fit_zero_torque_sweep(*_SWEEP, 28.0, 0.015, band=(200.0, 50.0)),
+         ("band", "200.0")),
     Case("rut_profile-sim-str", D + "rut_profile",
          lambda: rut_profile("sim", None, DriveConfig(), {}), ("sim", "'sim'")),
     Case("rut_profile-pitch-negative", D + "rut_profile",
