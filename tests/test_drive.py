@@ -454,7 +454,7 @@ def test_traction_and_sinkage_rise_with_load(drive_cache, drive):
     # traction with one 60 ms drive each: over three lattice shifts the 5075 N
     # drive reads 1086 / 1019 / 944 N (spread 71 N), the default 916 N, so the
     # rise of about 130 N lies inside 2 sqrt(SE1^2 + SE2^2).  The span checked
-    # is therefore 12 % either side of the default load (docs/drive.md section 2).
+    # is therefore 12 % either side of the default load (docs/drive.md section 3).
     from snowtire.stats import differs
     light = _run(DriveConfig(load=3985.0))
     heavy = _run(DriveConfig(load=5075.0))     # the paper's largest load

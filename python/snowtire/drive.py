@@ -203,8 +203,9 @@ class DriveConfig:
     Output: paraview_every (s; 0: no ParaView series).
     Rolling radius: rolling_time (s): each leg of the ``rolling_radius``
         zero-torque sweep lasts 2 rolling_time.  The sweep's radius holds
-        within 0.3 % from 20 to 50 ms (291.6 / 291.7 / 290.8 mm at 20 / 30 /
-        50 ms; docs/drive.md section 1); ``paper()`` keeps 0.08 s.
+        within its jackknife SE from 20 to 50 ms (292.40 +- 2.11 / 292.33 +-
+        1.28 / 290.91 +- 1.54 mm at 20 / 30 / 50 ms; docs/drive.md section
+        1); ``paper()`` keeps 0.08 s (294.80 +- 0.42 mm at resolution 1).
     """
 
     tread: str = "radial"
