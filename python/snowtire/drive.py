@@ -757,6 +757,8 @@ def fit_zero_torque_sweep(time, omega, sign, torque, omega_guess, period,
 
     f_best = None
     if band is not None:
+        if not isinstance(band, (tuple, list)) or len(band) != 2:
+            raise InputError(f"band must be (low, high) in Hz or None, got {band!r}")
         lo, hi = (positive("band", v, "Hz") for v in band)
         if not hi > lo:
             raise InputError(f"band must rise, got {band!r} Hz")

@@ -234,6 +234,8 @@ CASES = [
     Case("fit_zero_torque_sweep-band-falls", D + "fit_zero_torque_sweep",
          lambda: fit_zero_torque_sweep(*_SWEEP, 28.0, 0.015, band=(200.0, 50.0)),
          ("band", "200.0")),
+    Case("fit_zero_torque_sweep-band-one-number", D + "fit_zero_torque_sweep",
+         lambda: fit_zero_torque_sweep(*_SWEEP, 28.0, 0.015, band=97.0), ("band", "97.0")),
     Case("rut_profile-sim-str", D + "rut_profile",
          lambda: rut_profile("sim", None, DriveConfig(), {}), ("sim", "'sim'")),
     Case("rut_profile-pitch-negative", D + "rut_profile",
