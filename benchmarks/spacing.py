@@ -14,7 +14,10 @@ the snow steps: about 1.5 min at 10 mm, 13 min at 5 mm and 35 min at 4 mm
 on 2 cores (docs/drive.md section 4, "Particle spacing").  The power split
 says where a change of the motion resistance goes: into the snow's plastic
 work, the interface friction, or the numerical dissipation (artificial
-viscosity and contact damping).
+viscosity and contact damping).  The plastic-work map (DriveResult.plastic_map)
+says where in the snow the plastic work goes: each row carries its shares
+and its profiles in 5 mm height bands above the pavement and in 20 mm bands
+along the track about the axle (W).
 """
 from __future__ import annotations
 
@@ -27,6 +30,26 @@ from dataclasses import replace
 FIGURES = ("net_traction", "gross_traction", "motion_resistance", "vertical_force", "sinkage",
            "adhesion", "tractive_efficiency", "contact_power", "friction_power",
            "plastic_power", "viscous_power", "contact_damping_power")
+
+
+def _bands(power, edges, width):
+    """Sum the map's bins (power W over ``edges`` m, its first axis) into bands
+    of ``width`` m: [(band start m, W), ...] of the bands holding work."""
+    import numpy as np
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    k = np.floor((mid - edges[0]) / width + 1e-9).astype(int)
+    out = np.bincount(k, weights=power)
+    return [(float(edges[0] + i * width), float(w)) for i, w in enumerate(out) if w > 0.0]
+
+
+def map_profiles(pm: dict) -> dict:
+    """The plastic-work map's shares and band profiles (W) of one drive."""
+    if not pm:
+        return {}
+    ah = pm["along_height"][0]
+    return {"total_power_W": pm["total_power_W"], "shares": pm["shares"],
+            "by_height_5mm_W": _bands(ah.sum(axis=0), pm["height_edges"][0], 0.005),
+            "by_along_20mm_W": _bands(ah.sum(axis=1), pm["along_edges"][0], 0.02)}
 
 
 def main() -> None:
@@ -58,7 +81,8 @@ def main() -> None:
                     "steps": r.info["steps"], "wall_time_s": r.info["wall_time_s"],
                     "steady": {k: {"mean": st[k].mean, "se": st[k].se}
                                for k in FIGURES if k in st},
-                    "rut_depth_m": r.rut.get("mean_depth")})
+                    "rut_depth_m": r.rut.get("mean_depth"),
+                    "plastic_map": map_profiles(r.plastic_map)})
                 print(json.dumps(rows[-1], default=float), flush=True)
     print(json.dumps({"scenario": "drive resolution study", "runs": rows,
                       "units": {k: STEADY_UNITS[k] for k in FIGURES}}, indent=1, default=float))

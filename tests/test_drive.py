@@ -417,6 +417,64 @@ def test_power_into_the_contacts_is_what_the_snow_and_the_contacts_dissipate(dri
     assert 0.0 < st["tractive_efficiency"].mean < 1.0 - cfg.slip
 
 
+def _map_window_rows(series, window):
+    """Mask of the output intervals lying wholly in ``window`` (s), and their lengths."""
+    t = series["time"]
+    dt = np.diff(t, prepend=t[0] - (t[1] - t[0]))
+    return (t - dt >= window[0] - 1e-9) & (t <= window[1] + 1e-9), dt
+
+
+def test_plastic_work_map_holds_all_the_snow_plastic_work(drive):
+    """The plastic-work map (DriveResult.plastic_map) bins each particle's
+    plastic work; over its window it must account for the snow's plastic
+    power as the drive's series measure it from the body's own total (to
+    round-off), lie inside the steady window, and keep almost all of it
+    inside its bins."""
+    cfg, res, out = drive
+    pm = res.plastic_map
+    w0, w1 = pm["window"]
+    sw = res.steady["net_traction"].window
+    assert sw[0] - 1e-9 <= w0 < w1 <= sw[1] + 1e-9
+    assert w1 - w0 > 0.5 * (sw[1] - sw[0])
+    m, dt = _map_window_rows(res.series, (w0, w1))
+    series_power = float(np.sum(res.series["plastic_power"][m] * dt[m]) / np.sum(dt[m]))
+    assert series_power > 0.0
+    ah, aa = pm["along_height"][0], pm["along_across"][0]
+    assert ah.min() >= 0.0 and aa.min() >= 0.0
+    assert pm["total_power_W"] == pytest.approx(series_power, rel=1e-6)
+    assert ah.sum() + pm["outside_power_W"] == pytest.approx(series_power, rel=1e-6)
+    assert aa.sum() == pytest.approx(ah.sum(), rel=1e-6)   # the same increments
+    assert pm["shares"]["outside_bins"] < 0.05
+    import h5py
+    with h5py.File(out / "drive.h5") as f:
+        g = f["plastic_map"]
+        assert g["along_height"].attrs["unit"] == "W"
+        np.testing.assert_allclose(g["along_height"][()], ah)
+
+
+def test_plastic_work_lies_at_the_tire_and_mostly_ahead_of_the_axle(drive):
+    """Where the snow yields: within a contact length of the axle (the tire
+    loads the snow there and nowhere else; the bed at rest stays elastic),
+    and more ahead of the axle than behind it: the normal stress under a
+    driven wheel peaks in front of the bottom dead centre (Wong & Reece 1967,
+    J. Terramech. 4(1); Wong, Theory of Ground Vehicles, ch. 2), and behind
+    it the rut unloads."""
+    from snowtire.drive import contact_length_estimate
+    cfg, res, _ = drive
+    pm = res.plastic_map
+    ah = pm["along_height"][0]
+    e = pm["along_edges"][0]
+    mid = 0.5 * (e[1:] + e[:-1])
+    lc = contact_length_estimate(cfg, res.info["unloaded_radius"])
+    near = ah[np.abs(mid) < lc].sum() / pm["total_power_W"]
+    print(f"plastic map: {pm['total_power_W']:.0f} W; within {lc * 1e3:.0f} mm of the axle "
+          f"{near:.3f}; shares {pm['shares']}")
+    assert near > 0.9
+    assert pm["shares"]["ahead_of_axle"] > pm["shares"]["behind_axle"]
+    assert pm["shares"]["ahead_of_axle"] + pm["shares"]["behind_axle"] \
+        + pm["shares"]["outside_bins"] == pytest.approx(1.0, abs=1e-9)
+
+
 # ------------------------------------------- slow: more drives (about 4 min each)
 @pytest.fixture(scope="session")
 def shifted_drives(drive_cache, drive):

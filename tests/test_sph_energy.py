@@ -130,6 +130,20 @@ def test_snow_collision_dissipates_and_balances(collision):
     assert abs(b.elastic_energy() - stored_energy(b, st.SnowMaterial())) < 1e-2 * wp[-1]
 
 
+def test_per_particle_plastic_work_sums_to_the_plastic_dissipation(collision):
+    """Each particle's plastic work (SnowView.plastic_work, the drive's
+    plastic-work map reads it) is its share of W_p: the shares sum to W_p to
+    round-off, none is negative, and only particles that yielded carry one
+    (a particle with no plastic strain did no plastic work)."""
+    b, _, hist = collision
+    w = np.asarray(b.w_p)
+    assert w.min() >= 0.0
+    assert w.sum() == pytest.approx(hist[-1]["wp"], rel=1e-10)
+    yielded = np.asarray(b.eps_p) > 0.0
+    assert np.all(w[~yielded] == 0.0)
+    assert np.count_nonzero(w) > 0.5 * np.count_nonzero(yielded)
+
+
 def test_symmetry_plane_half_model_has_half_of_every_term(collision):
     """A fixed mirror plane does no work: the half model's terms (ghost pairs
     counted half each in W_av) are half of the full collision's (measured

@@ -294,7 +294,7 @@ void bind_sph(py::module_& m) {
   })
       SNOWTIRE_VIEW(x, 3) SNOWTIRE_VIEW(v, 3) SNOWTIRE_VIEW(a, 3) SNOWTIRE_VIEW(mass, 0)
       SNOWTIRE_VIEW(rho, 0) SNOWTIRE_VIEW(drho, 0) SNOWTIRE_VIEW(h, 0) SNOWTIRE_VIEW(h0, 0)
-      SNOWTIRE_VIEW(sigma, 6) SNOWTIRE_VIEW(eps_p, 0) SNOWTIRE_VIEW(L, 9)
+      SNOWTIRE_VIEW(sigma, 6) SNOWTIRE_VIEW(eps_p, 0) SNOWTIRE_VIEW(w_p, 0) SNOWTIRE_VIEW(L, 9)
       SNOWTIRE_VIEW(material, 0) SNOWTIRE_VIEW(id, 0) SNOWTIRE_VIEW(motion, 0)
 #undef SNOWTIRE_VIEW
       .def_property_readonly("internal", [](py::object self) {

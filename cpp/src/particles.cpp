@@ -10,7 +10,8 @@ void ParticleStore::resize(std::size_t n_, int n_int) {
   x.assign(3 * n, 0.0); v.assign(3 * n, 0.0); a.assign(3 * n, 0.0);
   mass.assign(n, 0.0); rho.assign(n, 0.0); drho.assign(n, 0.0);
   h.assign(n, 0.0); h0.assign(n, 0.0);
-  sigma.assign(6 * n, 0.0); eps_p.assign(n, 0.0); L.assign(9 * n, 0.0);
+  sigma.assign(6 * n, 0.0); eps_p.assign(n, 0.0); w_p.assign(n, 0.0);
+  L.assign(9 * n, 0.0);
   internal.assign(std::max<std::size_t>(1, n * std::max(n_int, 0)), 0.0);
   material.assign(n, 0); id.resize(n); motion.assign(n, Free);
   for (std::size_t i = 0; i < n; ++i) id[i] = static_cast<int64_t>(i);
@@ -37,7 +38,8 @@ void ParticleStore::permute(const std::vector<int64_t>& perm) {
   permute_field(mass, perm, 1, sd); permute_field(rho, perm, 1, sd);
   permute_field(drho, perm, 1, sd); permute_field(h, perm, 1, sd);
   permute_field(h0, perm, 1, sd); permute_field(sigma, perm, 6, sd);
-  permute_field(eps_p, perm, 1, sd); permute_field(L, perm, 9, sd);
+  permute_field(eps_p, perm, 1, sd); permute_field(w_p, perm, 1, sd);
+  permute_field(L, perm, 9, sd);
   permute_field(internal, perm, static_cast<std::size_t>(n_internal), sd);
   std::vector<int32_t> si; permute_field(material, perm, 1, si);
   std::vector<int64_t> sl; permute_field(id, perm, 1, sl);

@@ -767,6 +767,7 @@ void SPHBody::constitutive_update(double dt) {
                  (std::abs(d[c]) + std::abs(de_el[c]) + std::abs(s[c]) * iG2);
         if (w > -1e-12 * ref) w = 0.0;
       }
+      p_.w_p[i] += vol * w;
       wp += vol * w;
     }
   }

@@ -239,6 +239,12 @@ def drive(args) -> dict:
             ("artificial viscosity", "viscous_power"),
             ("contact damping", "contact_damping_power")))
         print(f"  {'power into the ground':<26} {into / 1e3:10.4g} kW   ({shares})")
+    pm = r.plastic_map
+    if pm and pm["total_power_W"] > 0:
+        sh = pm["shares"]
+        print(f"  {'where the snow yields':<26} {sh['ahead_of_axle']:10.0%}      ahead of the "
+              f"axle, {sh['basal_layer']:.0%} within {pm['basal_layer_height_m'] * 1e3:.3g} mm "
+              f"of the pavement, {sh['under_tread']:.0%} under the tread (plastic-work map)")
     ro = info["run_out"]
     rest = (f"at rest after a {ro['time_s'] * 1e3:.1f} ms run-out" if ro["settled"] else
             f"{ro['moving_fraction_steady']:.0%} still moving after a {ro['time_s'] * 1e3:.1f} "
@@ -264,7 +270,7 @@ def drive(args) -> dict:
     print(f"steps: {steps}; wall time {info['wall_time_s']:.1f} s")
     if args.out is not None:
         print(f"results: {args.out / 'drive.h5'} (series with units, steady means, rut profile, "
-              f"config); ParaView: {args.out / 'paraview' / 'snow.pvd'}, "
+              f"plastic-work map, config); ParaView: {args.out / 'paraview' / 'snow.pvd'}, "
               f"{args.out / 'paraview' / 'tire.pvd'}")
     return r.summary()
 

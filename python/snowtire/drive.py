@@ -115,6 +115,16 @@ RUN_OUT_CHECK_INTERVAL = 1.0e-3
 #: default drive's fastest particle reaches 0.15 of it; 0.45 before the
 #: contact search's edge fix)
 JET_WARNING_FRACTION = 1.0
+#: the plastic-work map (DriveResult.plastic_map): bin sizes (m) along the
+#: track, in height above the pavement and across the track, and its reach
+#: along the track about the rim centre (m; the reduced drive's plastic work
+#: lies within -0.09 and +0.18 m of the axle).  Heights run from the pavement
+#: to PLASTIC_MAP_HEADROOM above the snow's top.  A documented choice: 5 mm
+#: resolves the lug pitch (38 mm) and the 2.5 mm height bins the basal layer
+#: of a 5 mm bed; the work of particles outside the bins is reported apart
+PLASTIC_MAP_BINS = (0.005, 0.0025, 0.005)
+PLASTIC_MAP_REACH = (-0.3, 0.3)
+PLASTIC_MAP_HEADROOM = 0.03
 #: control interval (s): rim speeds are updated between these chunks
 CONTROL_INTERVAL = 1.0e-4
 G = 9.81
@@ -960,7 +970,23 @@ class DriveResult:
     passages).  rut: the rut profile along the track centre after the tire
     passed (x m, surface height m, rut depth m, displacement along x m).
     info: scalars (radius, weight, steps and step per body, time split,
-    wall time, ...).  config: the DriveConfig as a dict."""
+    wall time, ...).  config: the DriveConfig as a dict.
+
+    plastic_map: where the snow's plastic work goes, in the tire's frame,
+    over the output intervals wholly inside the steady window ("window", s):
+    each particle's plastic-work increment, binned at its position relative
+    to the rim centre at the interval's end (PLASTIC_MAP_BINS), as a mean
+    power per bin (W).  (array, unit) entries: "along_height" (n_along,
+    n_height) W, along the track (+ forward of the axle) by height above the
+    pavement; "along_across" (n_along, n_across) W, along by across the
+    track; and their bin edges "along_edges", "height_edges", "across_edges"
+    (m).  Scalars: "total_power_W" (the map plus "outside_power_W", the work
+    of particles outside its bins; equal to "series_plastic_power_W", the
+    window mean of series["plastic_power"], to round-off) and "shares" of
+    the total: "ahead_of_axle", "behind_axle", "basal_layer" (within one
+    particle spacing of the pavement), "under_tread" (|y| below half the
+    tread width) and "outside_bins".  Empty when the drive has no steady
+    window."""
 
     series: dict
     steady: dict
@@ -968,9 +994,10 @@ class DriveResult:
     info: dict
     config: dict
     sim_config: dict = field(default_factory=dict)
+    plastic_map: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for name in ("series", "steady", "rut", "info", "config", "sim_config"):
+        for name in ("series", "steady", "rut", "info", "config", "sim_config", "plastic_map"):
             instance(name, getattr(self, name), dict, "dict")
         n = None
         for k, v in self.series.items():
@@ -1008,7 +1035,8 @@ class DriveResult:
 
     def save(self, path) -> Path:
         """HDF5 in the one results format: /history/<series> (attr ``unit``),
-        /rut/<field> (attr ``unit``), root attrs ``config`` (JSON: the drive's
+        /rut/<field> (attr ``unit``), /plastic_map/<array> (attr ``unit``; its
+        scalars as JSON attrs of the group), root attrs ``config`` (JSON: the drive's
         configuration, the simulation's, info and the steady means) and
         ``units_note``.  ``snowtire.read_history`` reads it.  path: a .h5 or
         .hdf5 file."""
@@ -1031,6 +1059,12 @@ class DriveResult:
             r = f.create_group("rut")
             for k, (v, unit) in self.rut.get("profile", {}).items():
                 r.create_dataset(k, data=np.asarray(v, dtype=float)).attrs["unit"] = unit
+            pm = f.create_group("plastic_map")
+            for k, v in self.plastic_map.items():
+                if isinstance(v, tuple) and len(v) == 2 and isinstance(v[1], str):
+                    pm.create_dataset(k, data=np.asarray(v[0], dtype=float)).attrs["unit"] = v[1]
+                else:
+                    pm.attrs[k] = json.dumps(v, default=_json_default)
         os.replace(tmp, path)
         return path
 
@@ -1196,6 +1230,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
 
     prev = integrals()
     marks0 = {"time": sim.time, **_energy_marks(sim, tire)}
+    pmap = _PlasticMap(cfg, geo, sim, t_stop0)
     next_out = cfg.output_interval
     next_pv = 0.0
     t_out_wall = 0.0
@@ -1230,6 +1265,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
             t0w = _time.perf_counter()
             cur = integrals()
             rows.append(_row(cfg, sim, tire, geo, radius, prev, cur))
+            pmap.add(prev["t"], cur["t"], c.rigid_center)
             prev = cur
             next_out += cfg.output_interval
             t_out_wall += _time.perf_counter() - t0w
@@ -1264,6 +1300,8 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
     series.update(_power_series(series, marks0))
     steady = _steady(cfg, series, radius, t_steady0, t_stop0)
     rut = rut_profile(sim, tire, cfg, geo, pitch=_ground_pitch(cfg, series, t_steady0, t_stop0))
+    plastic_map = pmap.result(steady["net_traction"].window, series,
+                              tire.mesh.construction.tread_width)
     info = _info(cfg, sim, tire, geo, radius, rr, t_wall, t_setup, t_out_wall, steady)
     info["run_out"] = {**run_out, "run_out_time_s": cfg.run_out_time,
                        "stop_time_s": cfg.stop_time,
@@ -1297,7 +1335,7 @@ def run_drive(cfg: DriveConfig | None = None, *, out: Path | str | None = None,
         "friction_dissipation_J": float(series["contact_friction_dissipation"][-1]
                                         - series["contact_friction_dissipation"][0]),
     }
-    res = DriveResult(series, steady, rut, info, cfg.to_dict(), sim.config())
+    res = DriveResult(series, steady, rut, info, cfg.to_dict(), sim.config(), plastic_map)
     if out is not None:
         res.save(Path(out) / "drive.h5")
     return res
@@ -1505,6 +1543,93 @@ def _lug_period(omega):
 
     n = paper_tread("radial", 0.017).pitch_count
     return 2.0 * math.pi / (abs(omega) * n)
+
+
+class _PlasticMap:
+    """The snow's plastic work in the tire's frame over the steady window:
+    per output interval, each particle's plastic-work increment (J, from
+    SnowView.plastic_work) is binned at its position at the interval's end,
+    relative to the rim centre.  The window is known only at the end (it
+    follows the steady sinkage and whole lug passages), so every interval
+    that may lie in it is kept (float32: 15 MB at paper scale)."""
+
+    def __init__(self, cfg, geo, sim, t_stop0):
+        self.snow = sim.snow
+        dx, dz, dy = PLASTIC_MAP_BINS
+        lo, hi = PLASTIC_MAP_REACH
+        self.edges = {
+            "along": np.linspace(lo, hi, int(round((hi - lo) / dx)) + 1),
+            "height": np.arange(0.0, cfg.depth + PLASTIC_MAP_HEADROOM + 0.5 * dz, dz),
+            "across": np.linspace(-0.5 * cfg.width, 0.5 * cfg.width,
+                                  max(1, int(round(cfg.width / dy))) + 1)}
+        self.z_floor = geo["z_bottom"]
+        self.spacing = cfg.spacing
+        # the steady window opens no earlier than 0.7 steady_time before the
+        # steady phase ends (_steady_window); earlier intervals are never in it
+        self.t_first = t_stop0 - 0.7 * cfg.steady_time - 1e-12
+        self.t_stop0 = t_stop0
+        self.w_prev = None
+        self.kept = []            # (t0, t1, along-height J, along-across J, outside J)
+
+    def add(self, t0: float, t1: float, rim_center) -> None:
+        """Bin the increments of the interval (t0, t1] (s); rim_center: (3,) m."""
+        w = np.array(self.snow.by_id("plastic_work"))
+        if self.w_prev is None or t1 <= self.t_first or t0 >= self.t_stop0 + 1e-12:
+            self.w_prev = w
+            return
+        dw = np.maximum(w - self.w_prev, 0.0)     # >= 0 per step; round-off only
+        self.w_prev = w
+        on = np.flatnonzero(dw > 0.0)
+        x = self.snow.by_id("positions")[on]
+        a = x[:, 0] - float(rim_center[0])
+        h = x[:, 2] - self.z_floor
+        e = self.edges
+        # one set of particles for both maps: those inside the three ranges
+        y = x[:, 1]
+        inside = ((a >= e["along"][0]) & (a <= e["along"][-1]) & (h >= e["height"][0])
+                  & (h <= e["height"][-1]) & (y >= e["across"][0]) & (y <= e["across"][-1]))
+        a, h, y, wk = a[inside], h[inside], y[inside], dw[on][inside]
+        ah = np.histogram2d(a, h, bins=(e["along"], e["height"]), weights=wk)[0]
+        aa = np.histogram2d(a, y, bins=(e["along"], e["across"]), weights=wk)[0]
+        outside = float(dw.sum() - wk.sum())
+        self.kept.append((t0, t1, ah.astype(np.float32), aa.astype(np.float32), outside))
+
+    def result(self, window, series, tread_width: float) -> dict:
+        """The map over the output intervals lying wholly in ``window`` (s):
+        plastic power per bin (W) and its shares (see DriveResult)."""
+        w0, w1 = float(window[0]), float(window[1])
+        parts = [k for k in self.kept if k[0] >= w0 - 1e-9 and k[1] <= w1 + 1e-9]
+        e = self.edges
+        if not parts or not math.isfinite(w0):
+            return {}
+        t0 = min(p[0] for p in parts)
+        t1 = max(p[1] for p in parts)
+        span = t1 - t0
+        ah = np.sum([p[2] for p in parts], axis=0, dtype=float) / span
+        aa = np.sum([p[3] for p in parts], axis=0, dtype=float) / span
+        outside = sum(p[4] for p in parts) / span
+        total = float(ah.sum() + outside)
+        t = series["time"]
+        dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.0))
+        m = (t - dt >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        series_power = float(np.sum(series["plastic_power"][m] * dt[m]) / np.sum(dt[m]))
+        ac = 0.5 * (e["along"][1:] + e["along"][:-1])
+        hc = 0.5 * (e["height"][1:] + e["height"][:-1])
+        yc = 0.5 * (e["across"][1:] + e["across"][:-1])
+        share = (lambda v: float(v) / total) if total > 0 else (lambda v: math.nan)
+        return {
+            "along_height": (ah, "W"), "along_across": (aa, "W"),
+            "along_edges": (e["along"], "m"), "height_edges": (e["height"], "m"),
+            "across_edges": (e["across"], "m"),
+            "window": (t0, t1), "total_power_W": total, "outside_power_W": outside,
+            "series_plastic_power_W": series_power,
+            "shares": {
+                "ahead_of_axle": share(ah[ac > 0.0].sum()),
+                "behind_axle": share(ah[ac <= 0.0].sum()),
+                "basal_layer": share(ah[:, hc < self.spacing].sum()),
+                "under_tread": share(aa[:, np.abs(yc) < 0.5 * tread_width].sum()),
+                "outside_bins": share(outside)},
+            "basal_layer_height_m": self.spacing, "tread_width_m": tread_width}
 
 
 def _steady_spin(series, t_steady0, t_end) -> tuple[np.ndarray, float]:

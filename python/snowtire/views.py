@@ -25,8 +25,8 @@ class SnowView:
 
     #: the per-particle fields by_id can reorder
     FIELDS = ("positions", "velocities", "accelerations", "masses", "density",
-              "smoothing_length", "stress", "plastic_strain", "velocity_gradient", "internal",
-              "material", "id", "motion", "part")
+              "smoothing_length", "stress", "plastic_strain", "plastic_work",
+              "velocity_gradient", "internal", "material", "id", "motion", "part")
 
     def __init__(self, body, part: np.ndarray):
         """body: the core's SPHBody; part: (N,) part index of each particle in build
@@ -47,6 +47,10 @@ class SnowView:
     stress = property(lambda s: s._body.sigma,
                       doc="(N, 6) Cauchy stress, Voigt xx,yy,zz,xy,yz,zx (Pa), tension positive.")
     plastic_strain = property(lambda s: s._body.eps_p, doc="(N,) equivalent plastic strain (-).")
+    plastic_work = property(
+        lambda s: s._body.w_p,
+        doc="(N,) cumulative plastic work of each particle (J; J/m in 2D), >= 0: its share "
+            "of energies()['plastic'], which is their sum (V sigma_new : de_p per step).")
     velocity_gradient = property(lambda s: s._body.L, doc="(N, 9) dv_a/dx_b row-major (1/s).")
     internal = property(lambda s: s._body.internal, doc="(N, n_internal) model variables.")
     material = property(lambda s: s._body.material, doc="(N,) material index.")

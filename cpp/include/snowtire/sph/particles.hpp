@@ -22,6 +22,8 @@ struct ParticleStore {
   std::vector<double> h, h0;        // smoothing length and its reference value (m)
   std::vector<double> sigma;        // Cauchy stress (Pa), tension positive
   std::vector<double> eps_p;        // equivalent plastic strain (-)
+  std::vector<double> w_p;          // cumulative plastic work (J; J/m in 2D): the
+                                    // particle's share of SPHBody::plastic_dissipation
   std::vector<double> L;            // velocity gradient dv_a/dx_b (1/s), N x 9
   std::vector<double> internal;     // model internal variables, N x n_internal
   std::vector<int32_t> material;    // index into the body's model list
