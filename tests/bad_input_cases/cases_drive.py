@@ -190,6 +190,8 @@ CASES = [
          ("v", "'8.33'")),
     Case("rolling_radius-roll-time-negative", D + "rolling_radius",
          lambda: rolling_radius(DriveConfig(), roll_time=-0.03), ("roll_time", "-0.03")),
+    Case("DriveResult-plastic-map-not-dict", D + "DriveResult",
+         lambda: _drive_result(plastic_map=[1.0, 2.0]), ("plastic_map", "dict")),
     Case("DriveResult-series-not-dict", D + "DriveResult", lambda: _drive_result(series="x"),
          ("series", "'x'")),
     Case("DriveResult-series-unknown-name", D + "DriveResult",
