@@ -74,6 +74,24 @@ def test_paper_bed_patch_mass_top_layer_and_geostatic_stress():
     bed.assemble()
 
 
+def test_a_side_of_a_whole_and_a_half_spacings_rounds_up_despite_its_round_off():
+    """The rule is n = L/Delta rounded to the nearest whole number, halves up
+    (lattice_spacings).  A bed built from its top down, bottom = top - depth,
+    carries the subtraction's round-off: 37.5 mm at 5 mm reads 7.4999999999999
+    spacings and once got 7 layers of 5.36 mm instead of 8 of 4.69 mm.  The
+    half must still round up, and the cells must still tile the box."""
+    top = -0.2854321                      # a drive's snow top under the tire (m)
+    bottom = top - 0.0375
+    side = top - bottom
+    assert side / 0.005 < 7.5             # the round-off this guards against
+    dz = st.lattice_spacings((0.0, 0.0, bottom), (1.02, 0.25, top), 0.005)[2]
+    assert round(side / dz) == 8
+    assert 8 * dz == pytest.approx(side, rel=1e-15)
+    # a side clearly below the half still rounds down: 7.49 spacings -> 7
+    dz = st.lattice_spacings((0.0, 0.0, 0.0), (1.0, 1.0, 7.49 * 0.005), 0.005)[2]
+    assert dz == pytest.approx(7.49 * 0.005 / 7, rel=1e-15)
+
+
 def test_2d_mass_exact_and_vertical_axis_is_y():
     bed = st.SnowBed(dim=2)
     part = _quiet_block(bed, SNOW, (0.0, 0.0), (0.1, 0.043), 0.01, geostatic_gravity=G)
