@@ -1599,9 +1599,9 @@ class _PlasticMap:
         plastic power per bin (W) and its shares (see DriveResult)."""
         w0, w1 = float(window[0]), float(window[1])
         parts = [k for k in self.kept if k[0] >= w0 - 1e-9 and k[1] <= w1 + 1e-9]
-        e = self.edges
-        if not parts or not math.isfinite(w0):
+        if not parts:                  # no steady window (a NaN window keeps none)
             return {}
+        e = self.edges
         t0 = min(p[0] for p in parts)
         t1 = max(p[1] for p in parts)
         span = t1 - t0

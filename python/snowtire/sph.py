@@ -366,10 +366,7 @@ def _cells(lo: np.ndarray, hi: np.ndarray, spacing: float, dim: int,
                 f"{field_name} = {side:.6g} m is thinner than one spacing ({spacing:.6g} m): "
                 "a box must be at least one spacing thick along every axis; use a smaller "
                 "spacing or a thicker box")
-        # halves round up, also where the side's own round-off puts it a hair
-        # below one (a 37.5 mm bed at 5 mm from z_top - depth: 7.4999... -> 8)
-        q = side / spacing * (1.0 + _ROUND_OFF) + 0.5      # inf for a spacing near 1e-308
-        counts.append(max(1, math.floor(q)) if math.isfinite(q) else math.inf)
+        counts.append(_cell_count(side, spacing))
     if allocating is not None:
         _check_particle_count(allocating, lo, hi, spacing, counts, bytes_each)
     elif math.inf in counts:
@@ -382,12 +379,20 @@ def _cells(lo: np.ndarray, hi: np.ndarray, spacing: float, dim: int,
     return counts, tuple(steps)
 
 
+def _cell_count(side: float, spacing: float):
+    """Cells along a side: side / spacing to the nearest whole number, at least 1
+    (int; inf when it overflows).  Halves round up, also where the side's own
+    round-off puts it a hair below one (a 37.5 mm bed at 5 mm built as
+    z_top - depth reads 7.4999999999999 spacings: 8 cells, not 7)."""
+    q = side / spacing * (1.0 + _ROUND_OFF) + 0.5     # inf for a spacing near 1e-308
+    return max(1, math.floor(q)) if math.isfinite(q) else math.inf
+
+
 def _lattice_count(sides, spacing: float) -> float:
     """Particles of the exact-volume lattice of a box (float: inf when it overflows)."""
     total = 1.0
     for side in sides:
-        q = side / spacing * (1.0 + _ROUND_OFF) + 0.5
-        total *= max(1.0, math.floor(q)) if math.isfinite(q) else math.inf
+        total *= float(_cell_count(side, spacing))
     return total
 
 
